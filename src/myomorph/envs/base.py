@@ -93,6 +93,7 @@ class MorphologyEnv(gym.Env):
 
         spec = body.spec(timestep)
         morphology.build(spec, body)
+        morphology.configure_commands(body)
         task.build(spec, body)
         for perturbation in perturbations:
             perturbation.apply(spec)
@@ -118,7 +119,7 @@ class MorphologyEnv(gym.Env):
         n_morph = sum(t.size for t in morphology.obs_terms())
         self._morph_slice = slice(2 * nj, 2 * nj + n_morph)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(start,), dtype=np.float64)
-        low, high = morphology.action_bounds()
+        low, high = morphology.command_bounds()
         self.action_space = gym.spaces.Box(low, high, dtype=np.float64)
         self._low, self._high = low, high
 
@@ -150,6 +151,7 @@ class MorphologyEnv(gym.Env):
             raise RuntimeError("the simulation diverged on the last step; call reset() before stepping")
         control = self._check_action(action)
         model, data, morph = self.model, self.data, self.morphology
+        control = morph.expand(control)
         morph.apply_action(model, data, control)
         problem = None
         if morph.python_step:

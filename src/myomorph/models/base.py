@@ -14,12 +14,18 @@ ASSETS = Path(__file__).parent / "assets"
 class BodyModel:
     """An MJCF scene plus the names a morphology and a task need.
 
+    The scene may hold any joints (a free or planar root, passive limbs); morphologies act only
+    on the *controlled* joints, a named subset of its hinges.
+
     Attributes:
         xml_path: the MJCF file (no actuators).
-        joints: the controllable hinge joints, in action order.
+        joints: the controlled hinge joints, in action order.
         sites: named sites tasks use (e.g. ``{"hand": "hand"}``).
         tendons: spatial tendons that tendon-driven morphologies act along.
         frame_skip: physics steps per control step.
+        mirror: left element -> right element (joints or tendons) for symmetric commands: a
+            morphology built with ``symmetric=True`` drives each left element with the command
+            of its right twin, so only the others appear in the action.
     """
 
     xml_path: Path
@@ -27,12 +33,22 @@ class BodyModel:
     sites: dict[str, str] = field(default_factory=dict)
     tendons: tuple[str, ...] = ()
     frame_skip: int = 2
+    mirror: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        elements = set(self.joints) | set(self.tendons)
+        for left, right in self.mirror.items():
+            if left not in elements or right not in elements:
+                raise ValueError(f"mirror {left!r} -> {right!r}: both must be controlled joints or tendons")
+            if right in self.mirror:
+                raise ValueError(f"mirror target {right!r} is itself mirrored")
 
     def spec(self, timestep: float | None = None) -> mujoco.MjSpec:
         """A fresh, editable MjSpec of the scene, optionally with another physics time step.
 
         Raises:
-            ValueError: on a non-positive time step.
+            ValueError: on a non-positive time step, or a controlled joint that is missing or
+                not a hinge.
         """
         spec = mujoco.MjSpec.from_file(str(self.xml_path))
         if timestep is not None:

@@ -50,8 +50,11 @@ MORPHOLOGIES = {
 }
 
 
-def make_morphology(name: str, **kwargs) -> Morphology:
+def make_morphology(name: str, symmetric: bool = False, **kwargs) -> Morphology:
     """Build a morphology by registry name.
+
+    ``symmetric=True`` drives each left element of the body's ``mirror`` with its right twin's
+    command (:attr:`Morphology.symmetric`); the other keyword arguments go to the morphology.
 
     Raises:
         ValueError: on an unknown name or a bad parameter (the message names it).
@@ -64,7 +67,10 @@ def make_morphology(name: str, **kwargs) -> Morphology:
         morph = factory(**kwargs)
     except TypeError as err:
         raise ValueError(f"morphology {name!r}: {err}") from None
+    if not isinstance(symmetric, bool):
+        raise ValueError(f"morphology {name!r}: symmetric must be True or False, got {symmetric!r}")
     morph.name = name
+    morph.symmetric = symmetric
     return morph
 
 

@@ -37,17 +37,24 @@ class Morphology(abc.ABC):
         name: the registry name (``torque``, ``muscle``, ...).
         python_step: True when Python must run at every physics step (reference implementations,
             the Hill muscle); False when the compiled model alone simulates it, which also makes
-            ``mujoco.rollout`` usable with ``ctrl = action``.
+            ``mujoco.rollout`` usable with ``ctrl = expand(action)``.
+        symmetric: when True (``make_morphology(name, symmetric=True)``), each actuator on a
+            left element of ``BodyModel.mirror`` takes the command of its right twin: the
+            action (:meth:`command_bounds`) lists only the other actuators, in their order, and
+            :meth:`expand` maps it to the full control of :meth:`action_bounds`.
     """
 
     name: str = "base"
     python_step: bool = False
+    symmetric: bool = False
 
     def __init__(self) -> None:
         self._joints: tuple[str, ...] = ()
         self._joint_dof: np.ndarray = np.zeros(0, dtype=int)
         self._joint_qpos: np.ndarray = np.zeros(0, dtype=int)
         self._actuators: np.ndarray = np.zeros(0, dtype=int)
+        self._command_index: np.ndarray | None = None  # set by configure_commands
+        self._independent: np.ndarray | None = None
 
     # --- construction -------------------------------------------------------------------
     @abc.abstractmethod
@@ -67,7 +74,48 @@ class Morphology(abc.ABC):
     # --- action ------------------------------------------------------------------------
     @abc.abstractmethod
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lower and upper bounds of the action vector."""
+        """Lower and upper bounds of the full control vector (one entry per actuator)."""
+
+    def configure_commands(self, body: BodyModel) -> None:
+        """Resolve the symmetric command map after :meth:`build` (a no-op unless ``symmetric``).
+
+        The element of an actuator is the controlled joint or tendon its name starts with; an
+        actuator on a left element of ``body.mirror`` takes the command of the actuator named
+        the same on the right element.
+
+        Raises:
+            ValueError: if ``symmetric`` is set but the body mirrors nothing, or an actuator's
+                twin is missing.
+        """
+        self._command_index = None
+        if not self.symmetric:
+            return
+        if not body.mirror:
+            raise ValueError(f"{self.name}: symmetric=True needs a body with mirrored elements (BodyModel.mirror)")
+        names = self.actuator_names()
+        elements = sorted(set(body.joints) | set(body.tendons), key=len, reverse=True)
+        source = []
+        for name in names:
+            element = next((e for e in elements if name == e or name.startswith(e + "_")), None)
+            twin = name if element not in body.mirror else body.mirror[element] + name[len(element):]
+            if twin not in names:
+                raise ValueError(f"{self.name}: actuator {name!r} has no mirrored twin {twin!r}")
+            source.append(names.index(twin))
+        independent = sorted(set(source))
+        position = {full: k for k, full in enumerate(independent)}
+        self._independent = np.array(independent, dtype=int)
+        self._command_index = np.array([position[i] for i in source], dtype=int)
+
+    def command_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the action the env exposes: :meth:`action_bounds`, less mirrored entries."""
+        low, high = self.action_bounds()
+        if self._command_index is None:
+            return low, high
+        return low[self._independent], high[self._independent]
+
+    def expand(self, action: np.ndarray) -> np.ndarray:
+        """The full control (last axis: one entry per actuator) of an action or batch of them."""
+        return action if self._command_index is None else action[..., self._command_index]
 
     def apply_action(self, model: mujoco.MjModel, data: mujoco.MjData, action: np.ndarray) -> None:
         """Write the (validated, clipped) action into ``data`` for the next control interval."""

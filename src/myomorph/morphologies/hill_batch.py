@@ -62,12 +62,12 @@ class HillBatch:
 
     def _check_controls(self, controls) -> np.ndarray:
         controls = np.asarray(controls, dtype=np.float64)
-        n = len(self.morph.muscle_names)
+        n = self.morph.command_bounds()[0].size
         if controls.ndim != 3 or controls.shape[2] != n:
             raise ValueError(f"controls must have shape (population, steps, {n}), got {controls.shape}")
         if not np.isfinite(controls).all():
             raise ValueError("controls contain NaN or inf")
-        return np.clip(controls, 0.0, 1.0)
+        return self.morph.expand(np.clip(controls, 0.0, 1.0))
 
     def simulate(self, controls, initial: dict[str, np.ndarray] | None = None) -> Trajectories:
         """Simulate each sequence from the env's reset state (or from ``initial``, a state of

@@ -21,10 +21,17 @@ Defaults follow the paper's released code for the arm, where the two sources dif
 phi range +-0.5 * 3.14 (paper text: +-pi/2), eps 0.001 (paper text: 0.01), normalised velocity
 V = dl / vmax with vmax 0.5 (the paper text writes FV(v_scale dl) with v_scale 0.5, i.e.
 vmax = 2). F_max 295 N (arm), 5000 N (biped). Curve shape parameters are MuJoCo's defaults.
+
+Geometry and strength may differ per joint: ``per_joint={"knee": {"f_max": 4000.0}}`` overrides
+any of :data:`PER_JOINT_FIELDS` for one joint. ``eps_numerator=True`` adds eps to the numerator of
+m_i too (the released Biped code: m = (l_max - l_min + eps) / (phi_max - phi_min + eps)), and
+``actearly=True`` makes the force use the activation at the end of the physics step (MuJoCo's
+``actearly``), closer to the released Biped's activation advanced inside the force callback.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import asdict, dataclass, fields
 
 import mujoco
@@ -49,6 +56,8 @@ class MuscleParams:
         fl_lmin, fl_lmax: where the force-length curve reaches zero (MuJoCo's lmin, lmax).
         fpmax: passive force at lmax, relative to F_max.
         fvmax: force-velocity factor at full lengthening.
+        eps_numerator: add eps to the numerator of m_i as well (released Biped code).
+        actearly: the force uses the activation at the end of the physics step.
     """
 
     f_max: float = 295.0
@@ -63,6 +72,8 @@ class MuscleParams:
     fl_lmax: float = 1.6
     fpmax: float = 1.3
     fvmax: float = 1.2
+    eps_numerator: bool = False
+    actearly: bool = False
 
     def __post_init__(self) -> None:
         check_positive("muscle", f_max=self.f_max, vmax=self.vmax, dt_a=self.dt_a, eps=self.eps,
@@ -90,10 +101,31 @@ class MuscleParams:
 
     def geometry(self) -> tuple[np.ndarray, np.ndarray]:
         """Moment arms (m_1, m_2) and reference lengths (l_ref_1, l_ref_2) of a joint's pair."""
-        dl = self.l_max - self.l_min
+        dl = self.l_max - self.l_min + (self.eps if self.eps_numerator else 0.0)
         m1 = dl / (self.phi_max - self.phi_min + self.eps)
         m2 = dl / (self.phi_min - self.phi_max + self.eps)
         return np.array([m1, m2]), np.array([self.l_min - m1 * self.phi_min, self.l_min - m2 * self.phi_max])
+
+
+#: The fields of :class:`MuscleParams` that ``per_joint`` may set for one joint.
+PER_JOINT_FIELDS = ("f_max", "phi_min", "phi_max", "l_min", "l_max", "eps", "vmax", "eps_numerator", "actearly")
+
+
+def _check_per_joint(per_joint: dict) -> dict[str, dict]:
+    """Validate ``per_joint`` (joint -> field overrides) by building each joint's parameters."""
+    if not isinstance(per_joint, dict):
+        raise ValueError(f"muscle: per_joint must map joint names to parameter tables, got {per_joint!r}")
+    out = {}
+    for joint, values in per_joint.items():
+        if not isinstance(values, dict):
+            raise ValueError(f"muscle: per_joint[{joint!r}] must be a table of parameters, got {values!r}")
+        bad = sorted(set(values) - set(PER_JOINT_FIELDS))
+        if bad:
+            raise ValueError(f"muscle: per_joint[{joint!r}]: unknown or shared-only field(s) {bad}; "
+                             f"per joint: {list(PER_JOINT_FIELDS)}")
+        MuscleParams(**values)  # validates the values (raises naming the field)
+        out[joint] = dict(values)
+    return out
 
 
 class MusclePair(Morphology):
@@ -105,20 +137,29 @@ class MusclePair(Morphology):
 
     name = "muscle"
 
-    def __init__(self, **params: float) -> None:
+    def __init__(self, per_joint: dict[str, dict[str, float]] | None = None, **params: float) -> None:
         super().__init__()
         self.params = MuscleParams.from_kwargs(**params)
-        m, lref = self.params.geometry()
-        self._m_pair, self._lref_pair = m, lref
+        self._per_joint = _check_per_joint(per_joint or {})
+        self.joint_params: list[MuscleParams] = []  # per controlled joint, filled by build
         self.moment = np.zeros(0)  # per muscle, filled by build
         self.l_ref = np.zeros(0)
+        self.f_max = np.zeros(0)
+        self.vmax = np.zeros(0)
 
     def _prepare(self, body: BodyModel) -> None:
         self._set_joints(body)
-        n = len(self._joints)
-        self._n_muscles = 2 * n
-        self.moment = np.tile(self._m_pair, n)
-        self.l_ref = np.tile(self._lref_pair, n)
+        unknown = sorted(set(self._per_joint) - set(self._joints))
+        if unknown:
+            raise ValueError(f"muscle: per_joint names joints {unknown} that are not controlled; "
+                             f"controlled: {list(self._joints)}")
+        self.joint_params = [dataclasses.replace(self.params, **self._per_joint.get(j, {})) for j in self._joints]
+        self._n_muscles = 2 * len(self._joints)
+        geometry = [p.geometry() for p in self.joint_params]
+        self.moment = np.concatenate([m for m, _ in geometry])
+        self.l_ref = np.concatenate([lref for _, lref in geometry])
+        self.f_max = np.repeat([p.f_max for p in self.joint_params], 2)
+        self.vmax = np.repeat([p.vmax for p in self.joint_params], 2)
 
     def muscle_names(self) -> list[str]:
         return [f"{j}_{side}" for j in self._joints for side in ("neg", "pos")]
@@ -152,12 +193,11 @@ class Muscle(MusclePair):
 
     def build(self, spec: mujoco.MjSpec, body: BodyModel) -> None:
         self._prepare(body)
-        p = self.params
-        prm = (p.l_min, p.l_max, p.f_max, 200.0, p.fl_lmin, p.fl_lmax, p.vmax, p.fpmax, p.fvmax)
         for i, name in enumerate(self.muscle_names()):
-            joint = self._joints[i // 2]
+            joint, p = self._joints[i // 2], self.joint_params[i // 2]
+            prm = (p.l_min, p.l_max, p.f_max, 200.0, p.fl_lmin, p.fl_lmax, p.vmax, p.fpmax, p.fvmax)
             lref = self.l_ref[i]
-            add_joint_actuator(
+            act = add_joint_actuator(
                 spec, name=name, joint=joint, gear=self.moment[i], ctrlrange=(0.0, 1.0),
                 gaintype=mujoco.mjtGain.mjGAIN_MUSCLE, gainprm=prm,
                 biastype=mujoco.mjtBias.mjBIAS_MUSCLE, biasprm=prm,
@@ -165,6 +205,7 @@ class Muscle(MusclePair):
                 # MuJoCo normalises L = l_min + (gear q - LR0) / L0; this makes L0 = 1, L = l_i.
                 lengthrange=(p.l_min - lref, p.l_max - lref),
             )
+            act.actearly = p.actearly
 
     def actuator_names(self) -> list[str]:
         return self.muscle_names()

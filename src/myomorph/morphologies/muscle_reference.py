@@ -29,6 +29,7 @@ ABLATIONS = ("fl", "fv", "activation")
 def muscle_forces(
     q: np.ndarray, dq: np.ndarray, act: np.ndarray, moment: np.ndarray, l_ref: np.ndarray,
     params: MuscleParams, curves: str = "engine", ablate: tuple[str, ...] = (),
+    f_max: np.ndarray | None = None, vmax: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Fibre length, velocity and force of each muscle, and its torque contribution.
 
@@ -39,6 +40,7 @@ def muscle_forces(
         params: the muscle parameters.
         curves: ``"engine"`` or ``"flv"``.
         ablate: switches from :data:`ABLATIONS` (``"activation"`` is handled by the caller).
+        f_max, vmax: per-muscle values overriding ``params.f_max`` and ``params.vmax``.
 
     Returns:
         dict with ``length``, ``velocity``, ``force`` (N, >= 0 when pulling) and ``torque``
@@ -47,9 +49,10 @@ def muscle_forces(
     length = moment * q + l_ref
     velocity = moment * dq
     fl = np.ones_like(length) if "fl" in ablate else force_length(length, params.fl_lmin, params.fl_lmax, curves)
-    fv = np.ones_like(length) if "fv" in ablate else force_velocity(velocity / params.vmax, params.fvmax)
+    vmax = params.vmax if vmax is None else vmax
+    fv = np.ones_like(length) if "fv" in ablate else force_velocity(velocity / vmax, params.fvmax)
     fp = force_passive(length, params.fl_lmax, params.fpmax, curves)
-    force = params.f_max * (fl * fv * act + fp)
+    force = (params.f_max if f_max is None else f_max) * (fl * fv * act + fp)
     return {"length": length, "velocity": velocity, "force": force, "torque": -moment * force}
 
 
@@ -81,6 +84,8 @@ class ReferenceMuscle(MusclePair):
             add_joint_actuator(spec, name=name, joint=joint, gear=1.0)
         self._u = np.zeros(2 * len(self._joints))
         self._act = np.zeros(2 * len(self._joints))
+        self._actearly = np.repeat([p.actearly for p in self.joint_params], 2)
+        self._timestep = spec.option.timestep
 
     def actuator_names(self) -> list[str]:
         return [f"{j}_muscle_torque" for j in self._joints]
@@ -96,7 +101,17 @@ class ReferenceMuscle(MusclePair):
 
     def _quantities(self, data) -> dict[str, np.ndarray]:
         q, dq = self.joint_angles(data)
-        return muscle_forces(q, dq, self._act, self.moment, self.l_ref, self.params, self.curves, self.ablate)
+        return muscle_forces(q, dq, self._force_activation(), self.moment, self.l_ref, self.params,
+                             self.curves, self.ablate, self.f_max, self.vmax)
+
+    def _force_activation(self) -> np.ndarray:
+        """The activation the force uses: now, or after the step's update with ``actearly``."""
+        if "activation" in self.ablate or not self._actearly.any():
+            return self._act
+        return np.where(self._actearly, self._next_activation(), self._act)
+
+    def _next_activation(self) -> np.ndarray:
+        return self._act + self._timestep / self.params.dt_a * (self._u - self._act)
 
     def update_forces(self, model, data) -> None:
         torque = self._quantities(data)["torque"]
@@ -104,7 +119,7 @@ class ReferenceMuscle(MusclePair):
 
     def after_physics_step(self, model, data) -> None:
         if "activation" not in self.ablate:
-            self._act = self._act + model.opt.timestep / self.params.dt_a * (self._u - self._act)
+            self._act = self._next_activation()
 
     def get_state(self) -> np.ndarray:
         return np.concatenate([self._u, self._act])

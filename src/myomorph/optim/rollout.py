@@ -118,7 +118,7 @@ class NativeBatch:
 
     def simulate(self, controls: np.ndarray, initial: dict[str, np.ndarray] | None = None) -> Trajectories:
         env, model = self.env, self.env.model
-        controls = _check_controls(env, controls)
+        controls = env.morphology.expand(_check_controls(env, controls))  # full ctrl per actuator
         pop, steps, _ = controls.shape
         fs = env.frame_skip
         # hold each control for frame_skip steps; mujoco.rollout's sensordata of step i belongs to
