@@ -181,14 +181,51 @@ def tendon_jacobian(model: mujoco.MjModel, data: mujoco.MjData, tendons, dofs) -
     return J[:, dofs]
 
 
+def spanned_joints(model: mujoco.MjModel, tendon: int, joints: Sequence[str]) -> tuple[str, ...]:
+    """The joints of ``joints`` that a tendon spans (whose motion can change its length).
+
+    A spatial tendon's path runs through sites and wrapping geoms on several bodies; a joint
+    changes the path's length only if it moves some of those bodies relative to the others,
+    i.e. its body's subtree holds some but not all of them. A fixed tendon spans its joints.
+    """
+    adr, num = model.tendon_adr[tendon], model.tendon_num[tendon]
+    bodies, direct = set(), set()
+    for w in range(adr, adr + num):
+        kind, obj = model.wrap_type[w], model.wrap_objid[w]
+        if kind == mujoco.mjtWrap.mjWRAP_JOINT:
+            direct.add(int(obj))
+        elif kind == mujoco.mjtWrap.mjWRAP_SITE:
+            bodies.add(int(model.site_bodyid[obj]))
+        elif kind in (mujoco.mjtWrap.mjWRAP_SPHERE, mujoco.mjtWrap.mjWRAP_CYLINDER):
+            bodies.add(int(model.geom_bodyid[obj]))
+
+    def ancestors(b: int) -> set[int]:
+        out = {b}
+        while b:
+            b = int(model.body_parentid[b])
+            out.add(b)
+        return out
+
+    lineage = [ancestors(b) for b in bodies]
+    out = []
+    for name in joints:
+        j = model.joint(name)
+        inside = sum(int(j.bodyid[0]) in chain for chain in lineage)
+        if j.id in direct or 0 < inside < len(lineage):
+            out.append(name)
+    return tuple(out)
+
+
 def tendon_length_ranges(model: mujoco.MjModel, tendons: Sequence[int], joints: Sequence[str],
                          grid: int = 25) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tendon lengths ``(L_min, L_max, L_rest)`` over a grid of the joints' ranges.
+    """Tendon lengths ``(L_min, L_max, L_rest)`` over a grid of the ranges of the joints each
+    tendon spans (:func:`spanned_joints`), so the cost grows with the joints a tendon crosses,
+    not with the body's joint count (about ``grid^2`` samples for a tendon crossing 1-2 joints).
 
     Other joints stay at qpos0; ``L_rest`` is the length at qpos0.
 
     Raises:
-        ValueError: if a joint has no finite range.
+        ValueError: if a spanned joint has no finite range.
     """
     data = mujoco.MjData(model)
     tid = np.asarray(tendons, dtype=int)
@@ -196,23 +233,30 @@ def tendon_length_ranges(model: mujoco.MjModel, tendons: Sequence[int], joints: 
     mujoco.mj_comPos(model, data)
     mujoco.mj_tendon(model, data)
     rest = data.ten_length[tid].copy()
-    adrs, axes = [], []
-    points = max(3, int(round(grid ** (2.0 / max(len(joints), 2)))))  # about grid^2 samples
-    for name in joints:
-        j = model.joint(name)
-        lo, hi = model.jnt_range[j.id]
-        if not (model.jnt_limited[j.id] and hi > lo):
-            raise ValueError(f"hill: joint {name!r} has no finite range to take tendon length ranges over")
-        adrs.append(j.qposadr[0])
-        axes.append(np.linspace(lo, hi, points))
     lmin, lmax = rest.copy(), rest.copy()
-    for q in np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(joints)):
-        data.qpos[adrs] = q
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_tendon(model, data)
-        np.minimum(lmin, data.ten_length[tid], out=lmin)
-        np.maximum(lmax, data.ten_length[tid], out=lmax)
+    groups: dict[tuple[str, ...], list[int]] = {}
+    for k, t in enumerate(tid):
+        groups.setdefault(spanned_joints(model, int(t), joints), []).append(k)
+    qpos0 = data.qpos.copy()
+    for span, members in groups.items():
+        adrs, axes = [], []
+        points = max(3, int(round(grid ** (2.0 / max(len(span), 2)))))  # about grid^2 samples
+        for name in span:
+            j = model.joint(name)
+            lo, hi = model.jnt_range[j.id]
+            if not (model.jnt_limited[j.id] and hi > lo):
+                raise ValueError(f"hill: joint {name!r} has no finite range to take tendon length ranges over")
+            adrs.append(j.qposadr[0])
+            axes.append(np.linspace(lo, hi, points))
+        rows = tid[members]
+        data.qpos[:] = qpos0
+        for q in np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(span)):
+            data.qpos[adrs] = q
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            mujoco.mj_tendon(model, data)
+            lmin[members] = np.minimum(lmin[members], data.ten_length[rows])
+            lmax[members] = np.maximum(lmax[members], data.ten_length[rows])
     return lmin, lmax, rest
 
 
@@ -618,5 +662,6 @@ def _bisect_equilibrium(l_mtc, gamma, u, params, act, flags, iters: int = 200) -
 
 __all__ = [
     "ABLATIONS", "DEFAULT_FIBRE_RANGE", "DEFAULT_SUBSTEP", "HillMuscle", "TENDON_SHARE", "MUSCLE_TABLE",
-    "SPECIFIC_TENSION", "hill_test_arm", "muscle_parameters", "tendon_jacobian", "tendon_length_ranges",
+    "SPECIFIC_TENSION", "hill_test_arm", "muscle_parameters", "spanned_joints", "tendon_jacobian",
+    "tendon_length_ranges",
 ]
