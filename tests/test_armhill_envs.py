@@ -8,7 +8,8 @@ import pytest
 
 import myomorph
 from myomorph.envs import TASKS, make_env
-from myomorph.envs.registry import ARM_HILL_TAU_MAX, TaskEntry
+from myomorph.envs import TaskEntry
+from myomorph.envs.domains.arm_hill import TAU_MAX as ARM_HILL_TAU_MAX
 from myomorph.models import arm_hill
 from myomorph.morphologies import Torque
 from myomorph.tasks import SmoothReach
@@ -84,6 +85,6 @@ def test_morphology_overrides_and_defaults(extra_task):
         np.testing.assert_array_equal(e.step(a)[0], clone.step(a)[0])
     with pytest.raises(ValueError, match="muscle"):
         make_env(extra_task, "muscle", morphology_kwargs={"nonsense": 1})
-    # the ArmReach envs are untouched: no defaults, no overrides
+    # the ArmReach envs are untouched: no overrides
     for name in ("ArmReachPrecise", "ArmReachFast"):
-        assert not TASKS[name].morphology_defaults and not TASKS[name].morphology_overrides
+        assert not TASKS[name].morphology_overrides

@@ -115,7 +115,7 @@ def test_batch_checks_its_inputs():
     out = batch.simulate(np.full((1, 3, 6), 7.0))  # clipped to [0, 1], as the env clips actions
     np.testing.assert_array_equal(out.qpos, batch.simulate(np.ones((1, 3, 6))).qpos)
     with pytest.raises(TypeError, match="hill"):
-        HillBatch(MorphologyEnv(hill_test_arm(), "torque", Reaching()))
+        HillBatch(MorphologyEnv(hill_test_arm(), "torque", Reaching(), morphology_kwargs={"tau_max": 30.0}))
 
 
 @pytest.mark.parametrize("task", ["BallHit", "SmoothReach"])

@@ -65,6 +65,7 @@ def body(tmp_path):
 @pytest.mark.parametrize("name", ["torque", "pd", "lowpass-fast", "muscle"])
 def test_morphologies_bind_only_to_the_controlled_hinges(body, name):
     kwargs = {"kp": 100.0, "kd": 10.0} if name == "pd" else {}
+    kwargs.update({"tau_max": 50.0} if name != "muscle" else {})
     env = MorphologyEnv(body, name, Idle(), morphology_kwargs=kwargs or None)
     obs, _ = env.reset(seed=0)
     n = 2 * len(JOINTS) if name == "muscle" else len(JOINTS)
@@ -81,7 +82,8 @@ def test_mirror_must_name_controlled_elements(tmp_path):
 
 @pytest.mark.parametrize("name, per_joint", [("torque", 1), ("muscle", 2)])
 def test_symmetric_commands_drive_left_with_right(body, name, per_joint):
-    env = MorphologyEnv(body, make_morphology(name, symmetric=True), Idle())
+    kwargs = {"tau_max": 50.0} if name == "torque" else {}
+    env = MorphologyEnv(body, make_morphology(name, symmetric=True, **kwargs), Idle())
     env.reset(seed=0)
     assert env.action_space.shape == (2 * per_joint,)  # the right leg only
     rng = np.random.default_rng(0)
@@ -105,7 +107,7 @@ def test_symmetric_commands_drive_left_with_right(body, name, per_joint):
 def test_symmetric_needs_a_mirrored_body(tmp_path, body):
     plain = BodyModel(xml_path=body.xml_path, joints=JOINTS)
     with pytest.raises(ValueError, match="mirror"):
-        MorphologyEnv(plain, make_morphology("torque", symmetric=True), Idle())
+        MorphologyEnv(plain, make_morphology("torque", symmetric=True, tau_max=1.0), Idle())
 
 
 def test_per_joint_muscle_native_equals_reference_over_random_states(body):

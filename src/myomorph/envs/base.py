@@ -141,6 +141,7 @@ class MorphologyEnv(gym.Env):
                 raise ValueError(f"task {self.task.name!r} has no goal to set")
             set_goal(self.model, self.data, options["goal"])
         self._forward()
+        self.task.start(self.model, self.data, self.dt)
         self._health.mark(self.data)
         self._diverged = False
         obs = self._observe()

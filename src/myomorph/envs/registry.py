@@ -1,102 +1,33 @@
-"""The env registry: every task x morphology as ``myomorph/<Task>-<morphology>-v0``.
+"""The env registry: every task x morphology of every domain as ``myomorph/<Task>-<morphology>-v0``.
 
-Each task family names its body model, the morphologies it supports and its episode length.
-Registering is done by ``import myomorph``; ids keep their meaning forever (a change is -v1).
-
-A family may give per-morphology default parameters (``morphology_defaults``, e.g. the torque
-limit matched to that body) and may map a morphology name to another implementation for its body
-(``morphology_overrides``): a registry name of :data:`~myomorph.morphologies.MORPHOLOGIES` (an
-alias; the env then pickles by name) or a factory returning a
-:class:`~myomorph.morphologies.Morphology`. That is how ``muscle`` can mean the MuJoCo-style
-muscle pair on ArmMuJoCo and the Hill-type muscle along the tendons on ArmHill.
+The task families come from the body domains (:data:`myomorph.envs.domains.DOMAINS`); this module
+only iterates over them. Registering is done by ``import myomorph``; ids keep their meaning
+forever (a change is -v1).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
 
 from myomorph.envs.base import MorphologyEnv
-from myomorph.models import BodyModel, arm_hill, arm_mujoco
-from myomorph.morphologies import Morphology
-from myomorph.tasks import BallHit, Reaching, SmoothReach, Task
-
-ARM_MORPHOLOGIES = ("muscle", "torque", "pd", "lowpass-fast", "lowpass-slow")
-#: ArmHill's morphologies so far; ``muscle`` (the Hill-type muscle along the six tendons) joins
-#: them with an entry in ``morphology_overrides`` once it exists.
-ARM_HILL_MORPHOLOGIES = ("muscle", "torque", "pd")
-#: The Hill-muscle variants of the paper's Fig. 11 (Suppl. G.1): one muscle property switched off.
-ARM_HILL_ABLATIONS = {
-    "muscle-no-fl": {"ablate": ("fl",)},
-    "muscle-no-fv": {"ablate": ("fv",)},
-    "muscle-no-actdyn": {"ablate": ("activation",)},
-    "muscle-const-r": {"constant_lever_arms": True},
-}
-#: Torque limits of ArmHill's torque, PD and pd-gains envs (shoulder, elbow; N m), matched to the
-#: highest joint torques the Hill-muscle arm produced in its optimised movements, as the paper
-#: did (Suppl. B.1): ``python -m myomorph.studies.tau_max`` (CMA-ES, 40 generations, c = 0.3 s,
-#: seeds 1-3, both tasks) measured peaks of 46.3 N m (shoulder) and 22.8 N m (elbow), both in the
-#: ball serve; rounded up.
-ARM_HILL_TAU_MAX = (47.0, 23.0)
-#: PD gains for ArmHill (shoulder, elbow), tuned by hand like ArmMuJoCo's: with gravity off, a
-#: 0.8 rad step is tracked with at most 2 % overshoot in either joint, 90 % reached in 0.24 s
-#: (shoulder) and 0.17 s (elbow) (tests/test_armhill_envs.py). The shoulder's inertia about its
-#: axis is about 0.5 kg m^2 (arm straight), the elbow's 0.1 kg m^2.
-ARM_HILL_PD = {"kp": (150.0, 60.0), "kd": (17.0, 5.0)}
-#: Shared by every ArmHill family: per-morphology defaults, and the per-body implementations of a
-#: morphology name. To add the Hill muscle, append "muscle" to ARM_HILL_MORPHOLOGIES and map it
-#: here, e.g. ``{"muscle": "hill-muscle"}`` (a name registered in MORPHOLOGIES) or
-#: ``{"muscle": HillMuscle}`` (a factory taking the morphology kwargs).
-ARM_HILL_MORPHOLOGY_DEFAULTS = {
-    "torque": {"tau_max": ARM_HILL_TAU_MAX},
-    "pd": {"tau_max": ARM_HILL_TAU_MAX, **ARM_HILL_PD},
-    "pd-gains": {"tau_max": ARM_HILL_TAU_MAX},
-    **ARM_HILL_ABLATIONS,
-}
-#: On ArmHill, "muscle" is the detailed Hill-type muscle along the six tendons.
-ARM_HILL_MORPHOLOGY_OVERRIDES: dict = {"muscle": "hill", **{name: "hill" for name in ARM_HILL_ABLATIONS}}
+from myomorph.envs.domain import TaskEntry
+from myomorph.envs.domains import DOMAINS
 
 
-@dataclass(frozen=True)
-class TaskEntry:
-    """How to build one task family's envs."""
-
-    body: Callable[[], BodyModel]
-    task: Callable[..., Task]
-    morphologies: tuple[str, ...]
-    max_episode_steps: int
-    description: str
-    task_defaults: dict[str, Any] = field(default_factory=dict)
-    morphology_defaults: dict[str, dict[str, Any]] = field(default_factory=dict)
-    morphology_overrides: dict[str, str | Callable[..., Morphology]] = field(default_factory=dict)
+def _collect_tasks() -> dict[str, TaskEntry]:
+    tasks: dict[str, TaskEntry] = {}
+    for domain in DOMAINS:
+        for name, entry in domain.tasks.items():
+            if name in tasks:
+                raise RuntimeError(f"task family {name!r} is declared by two domains")
+            tasks[name] = entry
+    return tasks
 
 
-TASKS: dict[str, TaskEntry] = {
-    "ArmReachPrecise": TaskEntry(
-        arm_mujoco, Reaching, ARM_MORPHOLOGIES, 1000,
-        "ArmMuJoCo precise point-reaching (RL): no early termination",
-        {"variant": "precise"},
-    ),
-    "ArmReachFast": TaskEntry(
-        arm_mujoco, Reaching, ARM_MORPHOLOGIES, 1000,
-        "ArmMuJoCo fast point-reaching (RL): ends within 5 cm of the goal",
-        {"variant": "fast"},
-    ),
-    "ArmHillSmoothReach": TaskEntry(
-        # pd-gains: PD toward the 90/90 deg target with the gains as the action (Suppl. F.2)
-        arm_hill, SmoothReach, ARM_HILL_MORPHOLOGIES + ("pd-gains", *ARM_HILL_ABLATIONS), SmoothReach.max_episode_steps,
-        "six-muscle arm (ArmHill) smooth point-reaching to 90/90 deg in 0.9 s (OC/MPC)",
-        morphology_defaults=ARM_HILL_MORPHOLOGY_DEFAULTS, morphology_overrides=ARM_HILL_MORPHOLOGY_OVERRIDES,
-    ),
-    "ArmHillBallHit": TaskEntry(
-        arm_hill, BallHit, ARM_HILL_MORPHOLOGIES, BallHit.max_episode_steps,
-        "six-muscle arm (ArmHill) high-velocity ball serve: hit a falling 250 g ball downward (OC/MPC)",
-        morphology_defaults=ARM_HILL_MORPHOLOGY_DEFAULTS, morphology_overrides=ARM_HILL_MORPHOLOGY_OVERRIDES,
-    ),
-}
+#: Every task family of every domain, by name.
+TASKS: dict[str, TaskEntry] = _collect_tasks()
 
 
 def env_id(task: str, morphology: str) -> str:
@@ -170,3 +101,21 @@ def make(env_id_: str, **kwargs) -> gym.Env:
         known = list_envs()
         raise ValueError(f"unknown env id {env_id_!r}; myomorph registers: {', '.join(known)}")
     return gym.make(env_id_, **kwargs)
+
+
+def agent_preset(task: str, morphology: str, preset: str) -> dict[str, Any]:
+    """The learner settings a task family's domain declares under ``preset`` for ``morphology``.
+
+    Raises:
+        ValueError: on an unknown task, preset or morphology (the message lists the known ones).
+    """
+    try:
+        presets = TASKS[task].agent_presets
+    except KeyError:
+        raise ValueError(f"unknown task {task!r}; known: {sorted(TASKS)}") from None
+    if preset not in presets:
+        raise ValueError(f"task {task!r} has no agent preset {preset!r}; known: {sorted(presets) or 'none'}")
+    if morphology not in presets[preset]:
+        raise ValueError(f"agent preset {preset!r} of task {task!r} has no settings for morphology "
+                         f"{morphology!r}; known: {sorted(presets[preset])}")
+    return dict(presets[preset][morphology])

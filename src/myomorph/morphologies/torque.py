@@ -19,8 +19,11 @@ class _JointMotors(Morphology):
 
     suffix = "motor"
 
-    def __init__(self, tau_max: float | list[float] = 30.0) -> None:
+    def __init__(self, tau_max: float | list[float] | None = None) -> None:
         super().__init__()
+        if tau_max is None:
+            raise ValueError(f"{self.name}: tau_max is required (the body's domain sets it; "
+                             "e.g. morphology_kwargs={'tau_max': 30.0})")
         self._tau_max_arg = tau_max
         self.tau_max = np.zeros(0)
 
@@ -53,7 +56,8 @@ class Torque(_JointMotors):
     """Ideal torque: tau = tau_max * u, u in [-1, 1] (a MuJoCo motor with gear tau_max).
 
     Args:
-        tau_max: maximum torque per joint in N m (scalar or one per joint; arm default 30).
+        tau_max: maximum torque per joint in N m (scalar or one per joint; the body's domain
+            gives the default, e.g. 30 on ArmMuJoCo).
     """
 
     name = "torque"
@@ -78,7 +82,7 @@ class LowPassTorque(_JointMotors):
     name = "lowpass"
     suffix = "lowpass"
 
-    def __init__(self, dt: float = 0.01, tau_max: float | list[float] = 30.0) -> None:
+    def __init__(self, dt: float = 0.01, tau_max: float | list[float] | None = None) -> None:
         super().__init__(tau_max)
         check_positive("lowpass", dt=dt)
         self.dt = float(dt)
@@ -99,10 +103,8 @@ class PD(_JointMotors):
     q_hat = centre + u * half_range, so ``ctrl = action`` and the gains live in the actuator:
     gain = kp * half_range, bias = kp * centre - kp q - kd dq, force range +-tau_max.
 
-    Default gains for the arm (shoulder, elbow): kp = (150, 60) N m/rad, kd = (30, 7) N m s/rad,
-    tuned by hand (``myomorph step-response``) so that a 0.5 rad step is tracked without
-    overshoot in either joint; the shoulder keeps a gravity offset of about tau_g / kp, which the
-    policy learns to compensate (as in the paper's Fig. 15).
+    Gains are per body, tuned by hand (``myomorph step-response``) and declared by its domain
+    (ArmMuJoCo: ``myomorph.envs.domains.arm_mujoco.PD_GAINS``).
 
     Args:
         kp: proportional gain per joint (N m / rad).
@@ -115,11 +117,13 @@ class PD(_JointMotors):
 
     def __init__(
         self,
-        kp: float | list[float] = (150.0, 60.0),
-        kd: float | list[float] = (30.0, 7.0),
-        tau_max: float | list[float] = 30.0,
+        kp: float | list[float] | None = None,
+        kd: float | list[float] | None = None,
+        tau_max: float | list[float] | None = None,
     ) -> None:
         super().__init__(tau_max)
+        if kp is None or kd is None:
+            raise ValueError("pd: kp and kd are required (the body's domain sets them)")
         self._kp_arg, self._kd_arg = kp, kd
         self.kp = self.kd = np.zeros(0)
 
@@ -168,7 +172,7 @@ class PDGains(_JointMotors):
     name = "pd-gains"
 
     def __init__(self, target: float | list[float] = np.pi / 2, kp_max: float = 300.0, kd_max: float = 50.0,
-                 tau_max: float | list[float] = 30.0) -> None:
+                 tau_max: float | list[float] | None = None) -> None:
         super().__init__(tau_max)
         check_positive("pd-gains", kp_max=kp_max, kd_max=kd_max)
         self._target_arg, self.kp_max, self.kd_max = target, float(kp_max), float(kd_max)

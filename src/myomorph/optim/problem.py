@@ -18,7 +18,7 @@ CostFunction = Callable[[Trajectories], tuple[np.ndarray, dict[str, np.ndarray]]
 def task_cost(env) -> CostFunction:
     """The episodic cost of the env's task (its ``episode_cost``), for a batch of rollouts."""
     task = env.unwrapped.task
-    if not hasattr(task, "episode_cost"):
+    if not task.has_episode_cost:
         raise ValueError(f"task {task.name!r} has no episode_cost; it is not an optimal-control task")
     model = env.unwrapped.model
     return lambda traj: task.episode_cost(traj, model)

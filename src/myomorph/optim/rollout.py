@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
 from typing import Any
 
 import mujoco
@@ -29,30 +28,9 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from myomorph.envs import MorphologyEnv, make_env
+from myomorph.trajectories import Trajectories
 
 _DIVERGED = 1e8  # |qpos| or |qvel| beyond this counts as diverged (MuJoCo's own limit is 1e10)
-
-
-@dataclass
-class Trajectories:
-    """Simulated trajectories at the control step, the initial state included.
-
-    Attributes:
-        qpos: (P, T + 1, nq) positions.
-        qvel: (P, T + 1, nv) velocities.
-        sensordata: (P, T + 1, nsensordata) the model's sensors (zero columns if it has none).
-        diverged: (P,) True where the simulation blew up.
-        dt: the control step (s).
-    """
-
-    qpos: np.ndarray
-    qvel: np.ndarray
-    sensordata: np.ndarray
-    diverged: np.ndarray
-    dt: float
-
-    def __len__(self) -> int:
-        return self.qpos.shape[0]
 
 
 def _unwrap(env) -> MorphologyEnv:

@@ -11,22 +11,18 @@ from __future__ import annotations
 
 import shutil
 
+import gymnasium as gym
+
+from myomorph.envs import agent_preset
 from myomorph.experiments.learners import register_learner
 from myomorph.rl.run import run_training
-
-#: The paper's Table 4 settings per morphology (found by its HPO) for ArmMuJoCo reaching; the
-#: other torque-like morphologies (pd, low-pass) take the torque settings, as the paper gives none.
-PAPER_ARM_AGENT = {
-    "muscle": {"lr_actor": 3e-4, "lr_critic": 1e-3, "lr_dual": 2e-2, "clip_actor": 4e-5, "clip_critic": 3e-5},
-    "torque": {"lr_actor": 1e-3, "lr_critic": 5e-3, "lr_dual": 8.2e-3, "clip_actor": 7e-6, "clip_critic": 1e-6},
-}
 
 MPO_DEFAULTS = {
     # the env: either env_id, or task + morphology (env_id = myomorph/<task>-<morphology>-v0)
     "env_id": "",
     "task": "",
     "morphology": "",
-    # "paper": start the agent from PAPER_ARM_AGENT for the morphology, then apply "agent"
+    # e.g. "paper": start the agent from the domain's preset for (task, morphology), then apply "agent"
     "agent_preset": "",
     "env_kwargs": None,  # free-form tables (None: not type-checked by the runner)
     "agent": None,  # MPOConfig overrides, checked by MPOConfig.from_dict
@@ -54,11 +50,15 @@ def training_config(config: dict) -> dict:
     if not env_id:
         raise ValueError("mpo: no env: set env_id, or task and morphology")
     agent = {}
-    if config["agent_preset"] == "paper":
-        morph = config["morphology"] or env_id.rsplit("-v", 1)[0].split("-", 1)[-1]
-        agent.update(PAPER_ARM_AGENT["muscle" if morph.startswith("muscle") else "torque"])
-    elif config["agent_preset"]:
-        raise ValueError(f"mpo: unknown agent_preset {config['agent_preset']!r}; choose 'paper' or ''")
+    if config["agent_preset"]:
+        # the preset comes from the env's domain, by (task family, morphology) of its registration
+        kwargs = gym.spec(env_id).kwargs
+        if "task" not in kwargs or "morphology" not in kwargs:
+            raise ValueError(f"mpo: agent_preset needs a myomorph env, got {env_id!r}")
+        try:
+            agent.update(agent_preset(kwargs["task"], kwargs["morphology"], config["agent_preset"]))
+        except ValueError as err:
+            raise ValueError(f"mpo: agent_preset: {err}") from None
     agent.update(config["agent"] or {})
     skip = {"task", "morphology", "agent_preset", "robustness", "robustness_goals"}
     out = {k: v for k, v in config.items() if k not in skip and v is not None}

@@ -3,8 +3,8 @@
 "The maximum torques for the torque actuators were matched to the highest achieved torques by
 the trained muscle policies": optimise each ArmHill task with the Hill-muscle arm (CMA-ES), replay
 the best solution through the env and record the largest joint torque the muscles produced, per
-joint. ``python -m myomorph.studies.tau_max`` prints the table that ``ARM_HILL_TAU_MAX`` in
-``myomorph.envs.registry`` is set from.
+joint. ``python -m myomorph.studies.tau_max`` prints the table that ``TAU_MAX`` in
+``myomorph.envs.domains.arm_hill`` is set from.
 """
 
 from __future__ import annotations

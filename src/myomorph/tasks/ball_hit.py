@@ -42,11 +42,18 @@ import numpy as np
 from myomorph.models.arm_hill import BALL_RADIUS, BALL_START, HAND_RADIUS, sensor_slices
 from myomorph.models.base import BodyModel
 from myomorph.morphologies.base import ObsTerm
-from myomorph.tasks.base import StepResult, Task
+from myomorph.tasks.base import EpisodicCostTask
 
 DURATION = 0.7  # s
 HIT_TOL = 1e-3  # m/s
 COST_TERMS = ("hit_speed", "miss_distance")
+
+
+def free_fall_deviation(ball_vel, t, gravity, ball_vel0=None) -> np.ndarray:
+    """How far (m/s, max over axes) the ball's velocity is from free fall since release at ``t = 0``."""
+    v0 = np.zeros(3) if ball_vel0 is None else np.asarray(ball_vel0, dtype=float)
+    free = v0[..., None, :] + np.asarray(t)[..., None] * np.asarray(gravity, dtype=float)
+    return np.abs(np.asarray(ball_vel) - free).max(-1)
 
 
 def ball_hit_cost(
@@ -99,8 +106,7 @@ def ball_hit_cost(
         raise ValueError(f"ball_hit_cost: miss_weight must be non-negative, got {miss_weight!r}")
 
     with np.errstate(all="ignore"):
-        free = v0[..., None, :] + t[..., None] * g
-        hit_now = np.abs(v - free).max(-1) > hit_tol
+        hit_now = free_fall_deviation(v, t, g, v0) > hit_tol
         hit_by = np.logical_or.accumulate(hit_now, axis=-1)
         first = np.argmax(hit_now, axis=-1)  # index of the first hit (0 when none)
         t_first = np.take_along_axis(t, first[..., None], axis=-1)
@@ -138,7 +144,7 @@ def ball_hit_cost(
     return cost, terms
 
 
-class BallHit(Task):
+class BallHit(EpisodicCostTask):
     """Hit the falling ball downward as fast as possible (OC/MPC; module docstring).
 
     Reward per control step: minus the step's cost increment; ``info["cost_terms"]`` holds the
@@ -176,8 +182,7 @@ class BallHit(Task):
         if self.ball_start.shape != (3,) or not np.isfinite(self.ball_start).all():
             raise ValueError(f"ball_hit: ball_start must be a finite (x, y, z), got {ball_start!r}")
         self.qvel_noise = float(qvel_noise)
-        # episode state: t0, hit (0/1), t_first, best downward speed, closest gap, last C_k terms
-        self._state = np.zeros(7)
+        super().__init__()
 
     def cost_kwargs(self, model: mujoco.MjModel | None = None) -> dict:
         """This task's parameters as keyword arguments of :func:`ball_hit_cost`."""
@@ -206,6 +211,7 @@ class BallHit(Task):
         return self.trajectory_cost(vel[:, 1:], t, model, ball_vel0=vel[:, 0], **kwargs)
 
     def bind(self, model: mujoco.MjModel, body: BodyModel) -> None:
+        super().bind(model, body)
         self._hand = model.site(body.sites["hand"]).id
         joints = [model.joint(j) for j in body.joints]
         self._dadr = np.array([j.dofadr[0] for j in joints])
@@ -222,7 +228,6 @@ class BallHit(Task):
         data.qpos[self._bq:self._bq + 3] = self.ball_start
         data.qpos[self._bq + 3:self._bq + 7] = (1.0, 0.0, 0.0, 0.0)
         data.qvel[self._bv:self._bv + 6] = 0.0
-        self._state = np.array([data.time, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0])
 
     def obs_terms(self) -> list[ObsTerm]:
         return [ObsTerm("ball_position", 3), ObsTerm("ball_velocity", 3), ObsTerm("hand_position", 3)]
@@ -230,29 +235,11 @@ class BallHit(Task):
     def observe(self, model, data) -> list[np.ndarray]:
         return [data.qpos[self._bq:self._bq + 3], data.qvel[self._bv:self._bv + 3], data.site_xpos[self._hand]]
 
-    def evaluate(self, model, data, control) -> StepResult:
-        t0, hit, t_first, best, closest, c_hit, c_miss = self._state
-        t = data.time - t0
-        v = data.qvel[self._bv:self._bv + 3]
-        if not hit and float(np.abs(v - t * self._g).max()) > self.hit_tol:
-            hit, t_first = 1.0, t
-        down = max(float(v @ self._g_hat), 0.0)
-        if hit and (self.window is None or t - t_first <= self.window + 1e-12):
-            best = max(best, down)
+    def step_info(self, model, data, traj) -> dict:
+        vel = traj.qvel[0, :, self._bv:self._bv + 3]
+        t = traj.dt * np.arange(1, vel.shape[0])
+        hit = bool(free_fall_deviation(vel[1:], t, self._g, vel[0]).max() > self.hit_tol)
         delta = data.qpos[self._bq:self._bq + 3] - data.site_xpos[self._hand]
         gap = math.sqrt(float(delta @ delta)) - self._offset
-        closest = min(closest, max(gap, 0.0))
-        new_hit = -best if hit else 0.0
-        new_miss = 0.0 if hit else self.miss_weight * closest
-        cost = {"hit_speed": new_hit - c_hit, "miss_distance": new_miss - c_miss}
-        self._state = np.array([t0, hit, t_first, best, closest, new_hit, new_miss])
-        info = {"cost_terms": cost, "distance": max(gap, 0.0), "hit": bool(hit), "hit_speed": best,
-                "ball_speed_down": float(v @ self._g_hat)}
-        terms = {k: -c for k, c in cost.items()}
-        return StepResult(-(cost["hit_speed"] + cost["miss_distance"]), terms, False, info)
-
-    def get_state(self) -> np.ndarray:
-        return self._state.copy()
-
-    def set_state(self, state: np.ndarray) -> None:
-        self._state = np.array(state, dtype=float)
+        return {"distance": max(gap, 0.0), "hit": hit, "hit_speed": -self._totals["hit_speed"],
+                "ball_speed_down": float(data.qvel[self._bv:self._bv + 3] @ self._g_hat)}

@@ -64,7 +64,7 @@ import numpy as np
 from myomorph.models.arm_hill import remove_ball
 from myomorph.models.base import BodyModel
 from myomorph.morphologies.base import ObsTerm
-from myomorph.tasks.base import StepResult, Task
+from myomorph.tasks.base import EpisodicCostTask
 
 THETA_DES = (math.pi / 2, math.pi / 2)  # rad, shoulder and elbow (paper Suppl. D)
 S_THETA = (2.45, 2.45)  # rad (Table 5)
@@ -157,10 +157,11 @@ def smooth_reach_cost(
     return cost, terms
 
 
-class SmoothReach(Task):
+class SmoothReach(EpisodicCostTask):
     """Smooth point-reaching to theta_des with the six-muscle arm's body (OC/MPC).
 
-    Reward per control step: minus the step's cost (module docstring); ``info["cost_terms"]``
+    Reward per control step: minus the step's cost (module docstring), derived from
+    :meth:`episode_cost` (:class:`~myomorph.tasks.base.EpisodicCostTask`); ``info["cost_terms"]``
     holds the step's ``angle``, ``velocity`` and ``jerk`` costs (``reward_terms`` their
     negatives), ``info["distance"]`` the hand's distance (m) from where it is at theta_des and
     ``info["angle_error"]`` the joint-angle errors (rad). The episode is 0.9 s (90 steps, the
@@ -198,10 +199,7 @@ class SmoothReach(Task):
                 raise ValueError(f"smooth_reach: {key} must be non-negative and finite, got {value!r}")
         self.w_theta, self.w_dtheta, self.w_jerk = float(w_theta), float(w_dtheta), float(w_jerk)
         self.qvel_noise = float(qvel_noise)
-        self._ka = self.w_theta / self.s_theta
-        self._kv = self.w_dtheta / self.s_dtheta
-        # jerk stencil history: dq_{k-1}, dq_{k-2}, and the time of the last sample
-        self._hist = np.zeros(5)
+        super().__init__()
 
     def cost_kwargs(self) -> dict:
         """This task's parameters as keyword arguments of :func:`smooth_reach_cost`."""
@@ -222,6 +220,7 @@ class SmoothReach(Task):
         remove_ball(spec)
 
     def bind(self, model: mujoco.MjModel, body: BodyModel) -> None:
+        super().bind(model, body)
         self._hand = model.site(body.sites["hand"]).id
         joints = [model.joint(j) for j in body.joints]
         if len(joints) != 2:
@@ -235,9 +234,7 @@ class SmoothReach(Task):
 
     def reset(self, model, data, rng) -> None:
         data.qpos[self._qadr] = self.initial_angles
-        dq0 = rng.normal(0.0, self.qvel_noise, size=2) if self.qvel_noise > 0 else np.zeros(2)
-        data.qvel[self._dadr] = dq0
-        self._hist = np.array([*dq0, *dq0, data.time])
+        data.qvel[self._dadr] = rng.normal(0.0, self.qvel_noise, size=2) if self.qvel_noise > 0 else np.zeros(2)
 
     def obs_terms(self) -> list[ObsTerm]:
         return [ObsTerm("target_angle", 2), ObsTerm("hand_position", 3)]
@@ -245,25 +242,6 @@ class SmoothReach(Task):
     def observe(self, model, data) -> list[np.ndarray]:
         return [self.theta_des, data.site_xpos[self._hand]]
 
-    def evaluate(self, model, data, control) -> StepResult:
-        q, dq = data.qpos[self._qadr], data.qvel[self._dadr]
-        h = self._hist
-        dt = data.time - h[4]
-        err = q - self.theta_des
-        jerk_rate = (dq - 2.0 * h[0:2] + h[2:4]) / (dt * dt)
-        cost = {
-            "angle": float(self._ka @ (err * err)),
-            "velocity": float(self._kv @ (dq * dq)),
-            "jerk": float(self.w_jerk * (jerk_rate @ jerk_rate)),
-        }
-        self._hist = np.array([*dq, *h[0:2], data.time])
+    def step_info(self, model, data, traj) -> dict:
         delta = data.site_xpos[self._hand] - self.target_hand
-        info = {"cost_terms": cost, "distance": math.sqrt(float(delta @ delta)), "angle_error": err.copy()}
-        terms = {k: -v for k, v in cost.items()}
-        return StepResult(-(cost["angle"] + cost["velocity"] + cost["jerk"]), terms, False, info)
-
-    def get_state(self) -> np.ndarray:
-        return self._hist.copy()
-
-    def set_state(self, state: np.ndarray) -> None:
-        self._hist = np.array(state, dtype=float)
+        return {"distance": math.sqrt(float(delta @ delta)), "angle_error": data.qpos[self._qadr] - self.theta_des}

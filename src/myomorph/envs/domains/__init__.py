@@ -1,0 +1,7 @@
+"""The body domains. A new body is one module here and one line in :data:`DOMAINS`."""
+
+from myomorph.envs.domains import arm_hill, arm_mujoco
+
+DOMAINS = (arm_mujoco.DOMAIN, arm_hill.DOMAIN)
+
+__all__ = ["DOMAINS"]

@@ -1,0 +1,51 @@
+"""ArmHill (2 joints, 6 Hill-type muscles): smooth reaching and the ball serve with OC and MPC."""
+
+from myomorph.envs.domain import Domain, TaskEntry
+from myomorph.models import arm_hill
+from myomorph.tasks import BallHit, SmoothReach
+
+MORPHOLOGIES = ("muscle", "torque", "pd")
+#: The Hill-muscle variants of the paper's Fig. 11 (Suppl. G.1): one muscle property switched off.
+ABLATIONS = {
+    "muscle-no-fl": {"ablate": ("fl",)},
+    "muscle-no-fv": {"ablate": ("fv",)},
+    "muscle-no-actdyn": {"ablate": ("activation",)},
+    "muscle-const-r": {"constant_lever_arms": True},
+}
+#: Torque limits of ArmHill's torque, PD and pd-gains envs (shoulder, elbow; N m), matched to the
+#: highest joint torques the Hill-muscle arm produced in its optimised movements, as the paper
+#: did (Suppl. B.1): ``python -m myomorph.studies.tau_max`` (CMA-ES, 40 generations, c = 0.3 s,
+#: seeds 1-3, both tasks) measured peaks of 46.3 N m (shoulder) and 22.8 N m (elbow), both in the
+#: ball serve; rounded up.
+TAU_MAX = (47.0, 23.0)
+#: PD gains (shoulder, elbow), tuned by hand like ArmMuJoCo's: with gravity off, a 0.8 rad step is
+#: tracked with at most 2 % overshoot in either joint, 90 % reached in 0.24 s (shoulder) and
+#: 0.17 s (elbow) (tests/test_armhill_envs.py). The shoulder's inertia about its axis is about
+#: 0.5 kg m^2 (arm straight), the elbow's 0.1 kg m^2.
+PD_GAINS = {"kp": (150.0, 60.0), "kd": (17.0, 5.0)}
+MORPHOLOGY_DEFAULTS = {
+    "torque": {"tau_max": TAU_MAX},
+    "pd": {"tau_max": TAU_MAX, **PD_GAINS},
+    "pd-gains": {"tau_max": TAU_MAX},
+    **ABLATIONS,
+}
+#: On ArmHill, "muscle" (and each ablation) is the detailed Hill-type muscle along the six tendons.
+MORPHOLOGY_OVERRIDES = {"muscle": "hill", **{name: "hill" for name in ABLATIONS}}
+
+
+def _family(task, morphologies, description) -> TaskEntry:
+    return TaskEntry(
+        arm_hill, task, morphologies, task.max_episode_steps, description,
+        morphology_defaults=MORPHOLOGY_DEFAULTS, morphology_overrides=MORPHOLOGY_OVERRIDES,
+    )
+
+
+DOMAIN = Domain("arm_hill", {
+    # pd-gains: PD toward the 90/90 deg target with the gains as the action (Suppl. F.2)
+    "ArmHillSmoothReach": _family(
+        SmoothReach, (*MORPHOLOGIES, "pd-gains", *ABLATIONS),
+        "six-muscle arm (ArmHill) smooth point-reaching to 90/90 deg in 0.9 s (OC/MPC)"),
+    "ArmHillBallHit": _family(
+        BallHit, MORPHOLOGIES,
+        "six-muscle arm (ArmHill) high-velocity ball serve: hit a falling 250 g ball downward (OC/MPC)"),
+})
