@@ -58,7 +58,7 @@ def test_pd_with_gravity_leaves_a_gravity_offset():
     action = np.array([0.5 / 2.0944, 0.0])
     for _ in range(300):
         obs, *_ = env.step(action)
-    shoulder, elbow = obs[0], obs[1]
+    shoulder = obs[0]
     g_torque = abs(env.data.qfrc_bias[0])  # gravity torque held by the PD
     assert shoulder == pytest.approx(0.5 - g_torque / 150.0, abs=5e-3)
 

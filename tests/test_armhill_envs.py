@@ -26,7 +26,7 @@ def test_ids_and_episode_lengths():
     u = env.unwrapped
     assert u.dt == pytest.approx(0.01) and u.model.opt.timestep == 0.001 and u.frame_skip == 10
     env.reset(seed=0)
-    for k in range(70):
+    for _ in range(70):
         *_, term, trunc, _ = env.step(np.zeros(2))
     assert trunc and not term
 

@@ -139,7 +139,7 @@ def test_fast_reaching_terminates_within_reach_and_pays_bonus():
 def test_episode_is_truncated_after_1000_steps():
     env = gym.make("myomorph/ArmReachPrecise-torque-v0")
     env.reset(seed=0)
-    for k in range(1000):
+    for _ in range(1000):
         _, _, term, trunc, _ = env.step(np.zeros(2))
     assert trunc and not term
 

@@ -30,7 +30,6 @@ from myomorph.muscles import (
     equilibrium_state,
     hill_constants,
     make_state,
-    mtu_force,
     mus01,
     stack_params,
     standard,

@@ -1,6 +1,5 @@
 """Bodies with a floating root, a controlled subset of hinges, per-joint muscles, symmetric commands."""
 
-import mujoco
 import numpy as np
 import pytest
 

@@ -63,7 +63,6 @@ def test_bad_perturbations_are_named(bad, word):
 def test_added_mass_on_an_explicit_inertial_matches_mujocos_own_composition():
     """ArmHill's forearm has an explicit <inertial>, so MuJoCo ignores geom masses there; our
     composition must equal what MuJoCo computes when it fuses a welded child body into it."""
-    import mujoco
 
     from myomorph.models import arm_hill
 

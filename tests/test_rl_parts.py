@@ -304,7 +304,7 @@ def test_action_rescaler():
 def test_env_group_reports_final_obs_on_truncation():
     group = EnvGroup("Pendulum-v1", 2, {"max_episode_steps": 3})
     packet, _ = group.reset(seed=1)
-    for t in range(3):
+    for _ in range(3):
         packet, *_ = group.step(np.zeros((2, 1), np.float32))
     assert packet["truncated"].tolist() == [1, 1] and packet["terminated"].tolist() == [0, 0]
     assert not np.allclose(packet["next_obs"], packet["obs"])  # obs is after the reset
