@@ -1,36 +1,8 @@
 """ArmHill: the paper's six-muscle two-link arm (Arm26 in demoa) with a ball, for OC/MPC tasks.
 
-The scene (``assets/arm_hill.xml``, where every number is documented) is a planar two-link arm
-moving against gravity as ArmMuJoCo does: the x-y plane, hinges about z, gravity along +x
-("down"), +y "in front"; q = (0, 0) hangs straight down, shoulder +90 deg holds the upper arm
-horizontally forward, elbow +90 deg then points the forearm up.
-
-Parameters and their sources:
-
-* segments (Li & Todorov-style, J Neurosci 2009, PMC2784227 Table 1): l1 0.31 m, l2 0.34 m,
-  m1 1.93 kg, m2 1.52 kg, I1 0.04, I2 0.06 kg m^2 about the centre of mass. The table gives no
-  centre-of-mass positions; we put them at mid-segment (our assumption).
-* tendons: arm26's six-tendon layout (SF, SE shoulder; EF, EE elbow; BF, BE biarticular),
-  wrapping cylinders whose radii are the published moment arms of the same table
-  (:data:`PUBLISHED_MOMENT_ARMS`), sites placed by us. Moment arms vary with the posture (the
-  straight-line geometry takes over where a tendon leaves its cylinder); over the whole joint
-  range they keep their signs and stay within 0.5x-1.3x of the published constants
-  (BF and BE share one shoulder cylinder, r 0.0387 m).
-* ranges: shoulder -45..150 deg, elbow -10..150 deg; joint damping 0.1 N m s/rad (arm26).
-* ball: 250 g (paper Suppl. D), radius 0.05 m (our choice), starting at rest 1.0 m above and
-  0.4 m in front of the shoulder (above the 0.65 m reach, clear of the hanging arm).
-* timestep 1 ms (the Hill muscle integrates at the physics step), MuJoCo's RK4 integrator (the
-  convergence test of the Hill coupling: halving the step moves a 0.9 s reach by 7e-5 rad with
-  RK4, by 5.5e-3 rad with Euler; tests/test_hill_coupling.py), frame skip 10 (control every
-  0.01 s).
-
-Sensors (:data:`SENSORS`, in this order, 13 values): ``shoulder_pos``, ``elbow_pos`` (rad),
-``shoulder_vel``, ``elbow_vel`` (rad/s), ``ball_vel`` (3, world-frame linear velocity of the
-ball centre, m/s), ``ball_pos`` (3), ``hand_pos`` (3, the hand site, m). Morphologies may append
-sensors after these. Beware of ``mujoco.rollout``'s timing: ``sensordata[:, i]`` is computed
-at the start of physics step ``i + 1``, so it describes the state after ``i`` steps, while
-``state[:, i]`` is the state after ``i + 1`` steps (:func:`sensor_samples` and
-:func:`state_samples` take care of it).
+``arm_hill()`` gives the body (``assets/arm_hill.xml``: two hinges, six wrapped tendons, a 250 g
+ball, 1 ms RK4 steps, control every 10 ms); the helpers read its sensors and states. Geometry,
+parameter sources and the sensor timing of ``mujoco.rollout``: docs/models.md.
 """
 
 from __future__ import annotations

@@ -1,108 +1,11 @@
 """The Hill-type muscle-tendon unit of demoa (Haeufle et al. 2014) driving MuJoCo tendons.
 
-One muscle per spatial tendon of the body (``BodyModel.tendons``). MuJoCo supplies the
-muscle-tendon-complex length and velocity (``l_MTC = data.ten_length``, ``dl_MTC =
-data.ten_velocity``, angle-dependent through the tendon paths and their wrapping geoms); the
-muscle state ``(gamma, l_CE)`` lives here and is integrated with the kernels of
-:mod:`myomorph.muscles`; the force reaches the skeleton through one actuator per tendon with a
-tendon transmission (gear 1, fixed gain 1, unlimited ``ctrl``), so ``actuator_force = ctrl``
-and ``qfrc_actuator = J_ten^T ctrl`` with MuJoCo's own moment arms ``J_ten = d l_MTC / d q``.
-A positive tendon force lengthens the tendon; a muscle pulls, so ``ctrl = -F_MTU``.
-
-Coupling (explicit co-simulation, per physics step of length dt, as in
-:func:`myomorph.muscles.step`):
-
-1. ``update_forces``: recompute MuJoCo's position and velocity stages (``mj_fwdPosition``,
-   ``mj_fwdVelocity``) so that ``ten_length``, ``ten_velocity`` belong to the current state;
-   integrate the muscle state over the step from there (kept pending; l_MTC moves at the
-   constant velocity dl_MTC inside the step, u is held) and write ``ctrl = -F``, where F is
-   the muscle force averaged over the step along that integration (the RK4 quadrature
-   ``(F1 + 2 F2 + 2 F3 + F4) / 6`` of the stage forces; ``coupling="start"`` applies F_MTU
-   at the start of the step instead).
-2. ``mj_step`` moves the skeleton with that force held over the step.
-3. ``after_physics_step`` commits the pending muscle state: skeleton and muscle are at t + dt.
-
-The observation reports F_MTU, v and a of the current state (the start of the next step).
-
-Step and integrators, chosen by the convergence test
-(``tests/test_hill_coupling.py::test_halving_the_physics_step``: a triphasic 0.9 s reach of
-1.4 rad (shoulder) and 1.6 rad (elbow), the stimulation held per 10 ms control step; max joint
-angle change when the physics step is halved from 1 ms to 0.5 ms):
-
-* chosen: physics step 1 ms with MuJoCo's RK4 (set in the body's MJCF), step-averaged force,
-  muscle RK4 in ``ceil(dt / DEFAULT_SUBSTEP)`` = 3 substeps: 3.3e-5 rad (0.5 -> 0.25 ms:
-  1.4e-5; 1 ms against a 0.125 ms reference: 5.4e-5);
-* MuJoCo RK4 with the force at the start of the step (zero-order hold): 1.5e-3 rad, which
-  fails: the held force is the first-order error, hence the averaging;
-* MuJoCo Euler (semi-implicit): 8.9e-4 rad averaged, 1.0e-3 rad at the start. Euler alone
-  is the limit there: replaying the same joint torques (held per control step) through the
-  torque morphology changes by 2.9e-3 rad when its step is halved (RK4: 2e-10);
-* the muscle substeps hardly change the reach (RK4 x1 to x4 agree to 1e-5 rad) but set the
-  stability: along random-stimulation trajectories the stiffest muscle (SF, at low
-  activation while stretched) reaches ``dv/dl_CE = -6.0e3 /s``, over RK4's real-axis limit
-  (2.785) for 0.5 ms substeps. With 1 / 2 / 3 / 4 substeps per 1 ms, 36 random 3 s episodes
-  differ from 8 substeps by up to 5.9e-3 / 2.1e-4 / 5.0e-5 / 1.2e-5 rad (5.4 / 0.12 / 0.03 /
-  0.01 N): 3 substeps (0.33 ms, ``lambda h = 2.0``) it is. The stiffness scales with
-  l_opt / l_SEE0; other parameter sets may need ``n_substeps``;
-* ArmHill (``models/arm_hill.py``, Euler in its MJCF) with the default parameters: the same
-  reach moves by 5.5e-3 rad (averaged force; 2.1e-3 at the start) when the step is halved,
-  by 7e-5 rad with MuJoCo's RK4, and 3 muscle substeps agree with 8 to 5e-6 rad on random
-  stimulation: the halving criterion needs RK4 in that body's MJCF too.
-
-Parameters (per muscle; shape parameters: the mus01 set of the paper's supplement,
-REFERENCE.md section 3, with ``dF_SEE0 = 0.4 F_max`` as in the standard set):
-
-* ``F_max = 31.8 N/cm^2 x PCSA`` with the PCSA of Li & Todorov (2004), "Iterative linear
-  quadratic regulator design for nonlinear biological movement systems" (ICINCO), Table 1, for
-  the six muscle groups of their two-link arm: shoulder flexors 22, shoulder extensors 12,
-  elbow flexors 18, elbow extensors 14, biarticular flexors 5, biarticular extensors 10 cm^2
-  (31.8 N/cm^2 is the specific tension of the Brown-Loeb muscle model they use). Keyed by the
-  tendon names SF, SE, EF, EE, BF, BE; other names need ``F_max`` in ``params``. (The PCSA
-  and fibre ranges were read from a public re-implementation of that arm model, not checked
-  against the paper's PDF here.)
-* ``l_opt``, ``l_SEE0`` from the tendon's length range ``[L_min, L_max]`` over the joint
-  ranges (MuJoCo's tendon length on a grid of joint angles) and the range of normalised fibre
-  length ``[r_lo, r_hi]`` that the same table gives each muscle group over the joint range
-  (SF 0.7-1.2, SE 0.7-1.1, EF 0.6-1.1, EE 0.8-1.24, BF 0.6-1.1, BE 0.85-1.2; others
-  :data:`DEFAULT_FIBRE_RANGE`). With the tendon treated as inextensible at its slack length,
-  the fibre spans the MTC's excursion and the mid-range MTC length
-  ``L_mid = (L_min + L_max) / 2`` puts the fibre at the middle ``c = (r_lo + r_hi) / 2`` of
-  its published range::
-
-      l_opt  = min((L_max - L_min) / (r_hi - r_lo),  (1 - TENDON_SHARE) L_mid / c)
-      l_SEE0 = L_mid - c l_opt
-
-  Uncapped (the first term) the fibres cover exactly the published range over the joint range,
-  ``[r_lo, r_hi]``. The cap keeps the tendon at least :data:`TENDON_SHARE` (40 %) of the
-  mid-range MTC length where the excursion is large for the MTC's length (ArmHill's short
-  torso-to-arm muscles over 195 deg of shoulder range); the fibres then cover a wider range,
-  symmetric about c (ArmHill: SF 0.35-1.55 l_opt), and the ratio l_opt / l_SEE0, which sets the
-  stiffness of the l_CE equation, stays at or below ``(1 - s) / (c s) = 1.5 / c``, the range the
-  substep choice above was measured in. ``parameter_table()`` lists the outcome, with the fibre
-  length at the rest posture (qpos0): 0.79-1.12 l_opt on the test arm (uncapped everywhere),
-  whose hanging rest posture stretches the flexors, so with u = 0 their passive force lifts
-  the arm to about (0.19, 0.13) rad.
-* Any field can be overridden per muscle: ``params={"SF": {"F_max": 900.0}}`` (then dF_SEE0
-  follows as 0.4 F_max unless given), or a complete :class:`~myomorph.muscles.HillParams`.
-
-Initial state (``reset``): static equilibrium (:func:`myomorph.muscles.equilibrium_state`) at
-the initial l_MTC (the posture after the task's reset, resolved at the first force update)
-with gamma = ``initial_stimulation`` (default 0.01 = ``gamma_min``, the resting calcium level
-that u = 0 decays to, a = 0.0054), which is also the stimulation until the first action.
-
-Ablations (paper Suppl. G, Fig. 11), constructor switches that change only their element:
-
-* ``ablate=("fl",)``: F_isom = 1 (also in L_A and in the static equilibrium);
-* ``ablate=("fv",)``: F_CE = F_max a F_isom at every velocity. The force balance
-  ``F_SEE + F_SDE = F_CE + F_PEE`` is then linear in v and the serial damper alone sets the
-  CE velocity: ``v = dl_MTC - (F_CE + F_PEE - F_SEE) / d_SDE`` with
-  ``d_SDE = d_max ((1 - R_SE)(F_CE + F_PEE)/F_max + R_SE)``; F_MTU = F_CE + F_PEE. Needs
-  D_SE > 0 and R_SE > 0;
-* ``ablate=("activation",)``: a = u (clipped to [a0, 1]); gamma no longer enters the force;
-* ``constant_lever_arms=True``: moment arms frozen at the initial posture. Joint motors
-  replace the tendon actuators and apply ``tau = -R0^T F_MTU`` (R0 = ``J_ten`` at reset);
-  the MTC length is ``l0 + R0 (q - q0)`` (l_MTC integrated from ``R0 dq``), its velocity
-  ``R0 dq``; the tendons stay in the model (drawn) but carry no force.
+``HillMuscle`` puts one muscle on each tendon of ``BodyModel.tendons``: MuJoCo supplies l_MTC and
+its velocity, the muscle state (gamma, l_CE) is integrated here with :mod:`myomorph.muscles`
+(RK4 substeps, the force averaged over the physics step), and the force acts through a tendon
+actuator. Parameters follow a length rule from each tendon's length range over the joints it
+spans; ``ablate`` and ``constant_lever_arms`` give the Fig. 11 variants. The coupling, the step
+and integrator choice (a halving test), the parameter rule and the ablations: docs/models.md.
 """
 
 from __future__ import annotations

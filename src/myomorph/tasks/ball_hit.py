@@ -1,35 +1,9 @@
 """High-velocity ball serve (paper Eq. 11; OC/MPC task of the six-muscle arm).
 
-A 250 g ball falls from rest in front of the arm (``arm_hill.xml``); the arm should hit it so
-that it flies downward (along gravity) as fast as possible. The paper's objective is
-epsilon = -max zdot_ball; we take the maximum from the first hand-ball contact on:
-
-    cost = -max(0, max_{k_c <= k <= T} v_k . g_hat)         (0 without a hit)
-
-with v_k the ball's velocity after control step k, g_hat the unit vector of gravity and k_c
-the first control step at which the ball is no longer in free fall, i.e. at which
-|v_k - (v_0 + g t_k)| > ``hit_tol`` (1e-3 m/s). In this scene nothing but the arm can touch the
-ball, so "left free fall" is "was hit", and it is seen at the control step even when the contact
-itself began and ended between two control samples (as a 5-10 ms impact may).
-
-Episode: 0.7 s (70 control steps). The ball is within the arm's reach from t = 0.28 s to
-0.58 s; the episode ends soon after, because every bit of flight after the hit adds g dt to the
-downward speed (over the rest of a 1 s episode up to 7 m/s, a bias toward early hits that says
-nothing about the hit). ``window`` (s) limits the maximum to a window after the first contact
-instead (e.g. 0.05 s: the speed the impact gave, plus at most 0.5 m/s of free fall).
-
-Optional shaping, off by default (``miss_weight`` = 0): a trajectory without a hit costs
-``miss_weight`` times the closest hand-ball surface distance it reached (m), so that an optimiser
-can rank misses; any hit costs <= 0 and so beats every miss.
-
-Per-step rewards telescope: the env pays -(C_k - C_{k-1}) at step k, with C_k the cost of the
-episode cut after step k (C_0 = 0); the rewards of an episode sum to minus
-:func:`ball_hit_cost` of its trajectory. The cost is episodic (it needs the hit history from the
-release on): for a receding horizon (MPC) from mid-episode, prepend the episode's samples so far
-and take the ``per_step=True`` increments of the predicted part. From ``mujoco.rollout`` output::
-
-    smp = myomorph.models.arm_hill.state_samples(env.model, state, env.frame_skip)
-    cost, terms = env.task.trajectory_cost(smp["ball_vel"], smp["time"], model=env.model)
+A 250 g ball falls in front of the arm; the cost is minus the largest downward ball speed from
+the first hit on (0 without a hit). :func:`ball_hit_cost` scores batches; the env's per-step
+rewards telescope to the same numbers. The hit test, the episode length and the optional miss
+shaping: docs/tasks.md.
 """
 
 from __future__ import annotations

@@ -1,57 +1,9 @@
 """Smooth point-reaching (paper Eq. 10, Table 5; OC/MPC task of the six-muscle arm).
 
-Cost per control step k = 1..T (the state after each control step), summed over the joints j:
-
-    c_k = sum_j  w_theta / S_theta_j (theta_kj - theta_des_j)^2
-               + w_dtheta / S_dtheta_j  dtheta_kj^2
-               + w_jerk jerk_kj^2
-
-and the episodic cost is sum_k c_k (a plain sum over control steps, as Eq. 10 is written; times
-dt it is a time integral). theta_des = 90 deg for shoulder and elbow, S_theta = 2.45 rad (both),
-S_dtheta = 18.7 (shoulder), 27.9 (elbow) rad/s, w_theta = 2, w_dtheta = 1 (Table 5); the movement
-lasts 0.9 s = 90 control steps of 0.01 s.
-
-Jerk: the second backward difference of the joint velocity at the control step,
-
-    jerk_k = (dtheta_k - 2 dtheta_{k-1} + dtheta_{k-2}) / dt^2      [rad/s^3]
-
-(the jerk centred at t_{k-1}, known causally at step k), with dtheta_0 the initial velocity and
-dtheta_{-1} = dtheta_0 (the arm moved steadily before the start).
-
-Jerk weight: Eq. 10 prints jerk^2 without a weight or scale, and the paper does not say in which
-units it was computed. Taken literally (``w_jerk = 1``, rad/s^3) the jerk term swamps the other
-two and the optimum is not to move. Measured on this arm with 30 N m torque motors (torque from
-inverse dynamics of a minimum-jerk 0 -> 90/90 deg movement in 0.9 s, held piecewise constant over
-c seconds; ``w_jerk = 1`` / ``1e-6``):
-
-    ====================================  ======  ========  ===============  =============
-    trajectory                            angle   velocity  jerk (w = 1)     total (1e-6)
-    ====================================  ======  ========  ===============  =============
-    arm left hanging (u = 0)              362.6   0         0                362.6
-    min-jerk torque, updated every 0.01 s 139.8   35.0      5.8e5            175.4
-    the same held over c = 0.05 s         139.2   34.9      9.5e6            183.6
-    c = 0.15 s                            134.7   34.4      2.7e7            195.9
-    c = 0.3 s                             126.8   43.6      4.1e7            211.8
-    ====================================  ======  ========  ===============  =============
-
-(That table starts from the hanging arm, q = 0; the task now starts from :data:`REST_POSTURE`.)
-Our default ``w_jerk = 1e-6`` keeps the reach worth doing at every control resolution of the
-paper (with 1e-5, a c = 0.3 s torque schedule like the one above already costs more than not
-moving) while still ranking smooth movements above jerky ones. ``w_jerk=1.0`` gives the literal
-reading. The choice is ours, not the paper's.
-
-:func:`smooth_reach_cost` scores a batch of trajectories with the same numbers the env's per-step
-rewards sum to (tests/test_armhill_tasks.py), e.g. a population from ``mujoco.rollout``::
-
-    env = myomorph.make("myomorph/ArmHillSmoothReach-torque-v0").unwrapped
-    env.reset(seed=0); disable_autoreset(env.model)          # keep a diverged state visible
-    # s0: mj_getState(..., mjSTATE_FULLPHYSICS); u: (36, 90, 2) actions
-    state, _ = mujoco.rollout.rollout(env.model, datas, s0[None], np.repeat(u, env.frame_skip, 1))
-    smp = myomorph.models.arm_hill.state_samples(env.model, state, env.frame_skip)
-    cost, terms = env.task.trajectory_cost(smp["q"], smp["dq"], env.dt, dq0=env.data.qvel[:2])
-
-For a receding horizon (MPC) from mid-episode, prepend the samples so far (the jerk stencil needs
-the two previous velocities) and take ``per_step=True`` costs of the predicted part.
+The cost sums, per control step and joint, the scaled squared angle error to 90/90 deg, the
+scaled squared velocity and the weighted squared jerk; :func:`smooth_reach_cost` scores batches,
+and the env's per-step rewards sum to the same numbers. The jerk stencil and why the jerk
+weight is 1e-6 (the literal Eq. 10 makes not moving optimal): docs/tasks.md.
 """
 
 from __future__ import annotations
