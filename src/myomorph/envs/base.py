@@ -79,7 +79,7 @@ class MorphologyEnv(gym.Env):
         elif morphology_kwargs:
             raise ValueError("morphology_kwargs only apply when the morphology is given by name")
         frame_skip = body.frame_skip if frame_skip is None else frame_skip
-        if not (isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1):
+        if isinstance(frame_skip, bool) or not (isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1):
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         if not np.isfinite(divergence_penalty):
             raise ValueError("divergence_penalty must be finite")
@@ -123,7 +123,7 @@ class MorphologyEnv(gym.Env):
         self.action_space = gym.spaces.Box(low, high, dtype=np.float64)
         self._low, self._high = low, high
 
-        self._health = HealthMonitor()
+        self._health = HealthMonitor(self.model)
         self._diverged = False
         self._last_obs = np.zeros(start)
         self._last_distance = float("nan")
@@ -135,6 +135,9 @@ class MorphologyEnv(gym.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.morphology.reset(self.model, self.data)
         self.task.reset(self.model, self.data, self.np_random)
+        unknown = sorted(set(options or {}) - {"goal"})
+        if unknown:
+            raise ValueError(f"reset: unknown option(s) {unknown}; known: ['goal']")
         if options and "goal" in options:
             set_goal = getattr(self.task, "set_goal", None)
             if set_goal is None:
@@ -167,7 +170,7 @@ class MorphologyEnv(gym.Env):
             mujoco.mj_step(model, data, nstep=self.frame_skip)
         if problem is None:
             self._forward()  # its checks also see the last physics step's state
-            problem = self._health.check(data)
+            problem = self._health.check_state(data)
         if problem is not None:
             return self._diverge(problem)
         result = self.task.evaluate(model, data, control)
@@ -201,6 +204,8 @@ class MorphologyEnv(gym.Env):
         mujoco.mj_forward(self.model, self.data)
 
     def _check_action(self, action) -> np.ndarray:
+        if np.iscomplexobj(action):
+            raise ValueError(f"action must be real, got a complex array: {action}")
         control = np.asarray(action, dtype=np.float64)
         if control.shape != self._low.shape:
             raise ValueError(

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import mujoco
 
+from myomorph.checks import number
+
 ASSETS = Path(__file__).parent / "assets"
 
 
@@ -52,9 +54,7 @@ class BodyModel:
         """
         spec = mujoco.MjSpec.from_file(str(self.xml_path))
         if timestep is not None:
-            if not timestep > 0:
-                raise ValueError(f"timestep must be positive, got {timestep!r}")
-            spec.option.timestep = float(timestep)
+            spec.option.timestep = number("model", "timestep", timestep, positive=True)
         for name in self.joints:
             joint = spec.joint(name)
             if joint is None:

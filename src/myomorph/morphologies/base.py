@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from myomorph.checks import numbers
 from myomorph.models.base import BodyModel
 
 
@@ -191,16 +192,12 @@ def fast_index(indices) -> slice | np.ndarray:
 
 
 def check_positive(owner: str, **values: float) -> None:
-    """Raise a ValueError naming the first value that is not a positive finite number."""
+    """Raise a ValueError naming the first value that is not a positive finite number (or array)."""
     for key, value in values.items():
-        arr = np.asarray(value, dtype=float)
-        if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        if np.any(numbers(owner, key, value) <= 0):
             raise ValueError(f"{owner}: {key} must be positive and finite, got {value!r}")
 
 
 def per_joint(owner: str, key: str, value, n: int) -> np.ndarray:
-    """Broadcast a scalar or per-joint sequence to an array of ``n`` floats."""
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)) if np.ndim(value) == 0 else np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise ValueError(f"{owner}: {key} needs 1 or {n} values (one per joint), got {value!r}")
-    return np.array(arr, dtype=float)
+    """Broadcast a scalar or per-joint sequence to an array of ``n`` finite floats."""
+    return numbers(owner, key, value, n)

@@ -30,6 +30,7 @@ import numpy as np
 
 from myomorph.envs import MorphologyEnv
 from myomorph.health import WATCHED_WARNINGS as _WARNING_IDS
+from myomorph.health import StateBounds
 from myomorph.morphologies import hill_kernels as hk
 from myomorph.morphologies.hill import HillMuscle
 from myomorph.optim.rollout import Trajectories
@@ -56,6 +57,7 @@ class HillBatch:
             raise TypeError(f"HillBatch needs a myomorph env with the hill morphology, got {env!r}")
         self.env, self.seed = env, seed
         self.morph: HillMuscle = env.morphology
+        self._bounds = StateBounds(env.model)
         self._datas: list[mujoco.MjData] = []
         self.muscle_force = np.zeros((0, 0, 0))
         self.muscle_activation = np.zeros((0, 0, 0))
@@ -167,6 +169,10 @@ class HillBatch:
             for p, d in enumerate(datas):
                 qpos[p, t + 1], qvel[p, t + 1], sensordata[p, t + 1] = d.qpos, d.qvel, d.sensordata
             force[:, t + 1], activation[:, t + 1] = W[3], W[5]
+            unhealthy = alive & self._bounds.bad(qpos[:, t + 1], qvel[:, t + 1])
+            if unhealthy.any():  # the env's physical check: such a rollout stops here, as the env does
+                alive &= ~unhealthy
+                live = [d for d, ok in zip(datas, alive) if ok]
         self.muscle_force, self.muscle_activation = force, activation
         bad = ~(np.isfinite(qpos).all(axis=(1, 2)) & np.isfinite(qvel).all(axis=(1, 2)))
         return Trajectories(qpos, qvel, sensordata, ~alive | bad, env.dt)

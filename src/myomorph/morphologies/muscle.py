@@ -37,6 +37,7 @@ from dataclasses import asdict, dataclass, fields
 import mujoco
 import numpy as np
 
+from myomorph.checks import number
 from myomorph.models.base import BodyModel
 from myomorph.morphologies._actuators import add_joint_actuator
 from myomorph.morphologies.base import Morphology, ObsTerm, check_positive, fast_index
@@ -76,6 +77,13 @@ class MuscleParams:
     actearly: bool = False
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type == "bool":
+                if not isinstance(value, bool):
+                    raise ValueError(f"muscle: {f.name} must be True or False, got {value!r}")
+            else:
+                object.__setattr__(self, f.name, number("muscle", f.name, value))
         check_positive("muscle", f_max=self.f_max, vmax=self.vmax, dt_a=self.dt_a, eps=self.eps,
                        fpmax=self.fpmax)
         if not self.phi_max > self.phi_min:

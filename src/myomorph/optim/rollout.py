@@ -28,10 +28,8 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from myomorph.envs import MorphologyEnv, make_env
+from myomorph.health import StateBounds
 from myomorph.trajectories import Trajectories
-
-_DIVERGED = 1e8  # |qpos| or |qvel| beyond this counts as diverged (MuJoCo's own limit is 1e10)
-
 
 def _unwrap(env) -> MorphologyEnv:
     env = getattr(env, "unwrapped", env)
@@ -50,12 +48,9 @@ def _check_controls(env: MorphologyEnv, controls: np.ndarray) -> np.ndarray:
     return np.clip(controls, env.action_space.low, env.action_space.high)
 
 
-def _diverged(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-    bad = ~(np.isfinite(qpos).all(axis=(1, 2)) & np.isfinite(qvel).all(axis=(1, 2)))
-    with np.errstate(invalid="ignore"):
-        bad |= (np.abs(np.nan_to_num(qpos, nan=0.0)) > _DIVERGED).any(axis=(1, 2))
-        bad |= (np.abs(np.nan_to_num(qvel, nan=0.0)) > _DIVERGED).any(axis=(1, 2))
-    return bad
+def _diverged(bounds: StateBounds, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+    """(P,): True where any state of a trajectory fails the env's physical health check."""
+    return bounds.bad(qpos, qvel).any(axis=-1)
 
 
 class NativeBatch:
@@ -71,6 +66,7 @@ class NativeBatch:
         self.env = _unwrap(env)
         if self.env.morphology.python_step:
             raise ValueError(f"morphology {self.env.morphology.name!r} steps in Python; use EnvLoop or ProcessPoolBatch")
+        self._bounds = StateBounds(self.env.model)
         self.env.reset(seed=seed)
         model = self.env.model
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -115,7 +111,7 @@ class NativeBatch:
         qvel0 = np.broadcast_to(start[self._qvel], (pop, 1, model.nv))
         qpos = np.concatenate([qpos0, state[:, :, self._qpos]], axis=1)
         qvel = np.concatenate([qvel0, state[:, :, self._qvel]], axis=1)
-        return Trajectories(qpos, qvel, sensordata, _diverged(qpos, qvel), env.dt)
+        return Trajectories(qpos, qvel, sensordata, _diverged(self._bounds, qpos, qvel), env.dt)
 
     def close(self) -> None:
         if self._pool is not None:
@@ -132,6 +128,7 @@ class EnvLoop:
     def __init__(self, env, seed: int = 0) -> None:
         self.env = _unwrap(env)
         self.seed = seed
+        self._bounds = StateBounds(self.env.model)
 
     def simulate(self, controls: np.ndarray, initial: dict[str, np.ndarray] | None = None) -> Trajectories:
         env, model = self.env, self.env.model
@@ -153,7 +150,7 @@ class EnvLoop:
                     diverged[p] = info["diverged"]
                 qpos[p, k + 1], qvel[p, k + 1] = env.data.qpos, env.data.qvel
                 sensordata[p, k + 1] = env.data.sensordata
-        return Trajectories(qpos, qvel, sensordata, diverged | _diverged(qpos, qvel), env.dt)
+        return Trajectories(qpos, qvel, sensordata, diverged | _diverged(self._bounds, qpos, qvel), env.dt)
 
 
 _WORKER_SIMULATORS: dict[str, Any] = {}

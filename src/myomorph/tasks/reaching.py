@@ -27,6 +27,7 @@ import math
 import mujoco
 import numpy as np
 
+from myomorph.checks import number, numbers
 from myomorph.models.base import BodyModel
 from myomorph.morphologies.base import ObsTerm
 from myomorph.tasks.base import StepResult, Task
@@ -66,16 +67,17 @@ class Reaching(Task):
             raise ValueError(f"reaching: unknown variant {variant!r}; choose 'precise' or 'fast'")
         if distance not in ("euclidean", "mse"):
             raise ValueError(f"reaching: unknown distance {distance!r}; choose 'euclidean' or 'mse'")
-        if not eps > 0:
-            raise ValueError(f"reaching: eps must be positive, got {eps!r}")
         self.variant, self.distance = variant, distance
-        self.eps2 = float(eps) ** 2
-        self.lambda_dist, self.lambda_effort, self.constant = lambda_dist, lambda_effort, constant
-        self.reach_distance, self.reach_bonus = reach_distance, reach_bonus
-        self.goal_low, self.goal_high = np.asarray(goal_low, float), np.asarray(goal_high, float)
+        self.eps2 = number("reaching", "eps", eps, positive=True) ** 2
+        self.lambda_dist = number("reaching", "lambda_dist", lambda_dist)
+        self.lambda_effort = number("reaching", "lambda_effort", lambda_effort)
+        self.constant = number("reaching", "constant", constant)
+        self.reach_distance = number("reaching", "reach_distance", reach_distance, positive=True)
+        self.reach_bonus = number("reaching", "reach_bonus", reach_bonus)
+        self.goal_low, self.goal_high = numbers("reaching", "goal_low", goal_low), numbers("reaching", "goal_high", goal_high)
         if self.goal_low.shape != (2,) or self.goal_high.shape != (2,) or np.any(self.goal_high < self.goal_low):
             raise ValueError("reaching: goal_low and goal_high must be (x, y) pairs with low <= high")
-        self.qvel_noise = qvel_noise
+        self.qvel_noise = number("reaching", "qvel_noise", qvel_noise, minimum=0.0)
         self.goal = np.zeros(3)
 
     def bind(self, model: mujoco.MjModel, body: BodyModel) -> None:
