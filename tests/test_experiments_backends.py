@@ -72,3 +72,19 @@ def test_ray_backend_starts_and_stops_its_own_cluster(spec, serial, tmp_path, mo
     res = run_spec(spec, tmp_path, backend="ray", workers=2, log=None)
     assert res.ok and snapshot(res) == serial
     assert not ray.is_initialized()
+
+
+def test_an_unreachable_ray_address_fails_fast_with_a_message(tmp_path, capsys):
+    import time
+
+    from myomorph.experiments.backends import BackendError, check_reachable
+    from myomorph.experiments.cli import main
+
+    start = time.monotonic()
+    with pytest.raises(BackendError, match="127.0.0.1:1"):
+        check_reachable("127.0.0.1:1", timeout=2.0)  # a closed port on loopback refuses at once
+    with pytest.raises(BackendError, match="host:port"):
+        check_reachable("nowhere")
+    code = main(["run", "toy", "--out", str(tmp_path), "--backend", "ray", "--address", "127.0.0.1:1"])
+    assert code == 2 and "no Ray cluster answers" in capsys.readouterr().err
+    assert time.monotonic() - start < 30

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -129,6 +130,35 @@ class ProcessBackend:
             self._shutdown(cancel=True)
 
 
+#: Seconds to wait for a Ray cluster's head to accept a connection before giving up.
+RAY_CONNECT_TIMEOUT = 10.0
+
+
+class BackendError(ValueError):
+    """A backend cannot start (e.g. a Ray cluster that cannot be reached)."""
+
+
+def check_reachable(address: str, timeout: float = RAY_CONNECT_TIMEOUT) -> None:
+    """Fail within ``timeout`` seconds, with a message, if ``host:port`` accepts no connection.
+
+    Ray itself retries an unreachable head for minutes; ``"auto"`` (the local cluster Ray
+    finds by itself) is left to Ray.
+
+    Raises:
+        BackendError: the address is malformed or nothing answers there.
+    """
+    if address == "auto":
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise BackendError(f"ray: address must be host:port (or ray://host:port, or auto), got {address!r}")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as err:
+        raise BackendError(f"ray: no Ray cluster answers at {address!r} within {timeout:g} s ({err}); "
+                           "start one with `ray start --head` or check --address") from None
+
+
 class RayBackend:
     """Ray tasks (one CPU each): on the cluster at ``address``, on the already initialised
     cluster, or on a local cluster of ``workers`` CPUs started here and shut down at the end.
@@ -150,6 +180,8 @@ class RayBackend:
             kwargs: dict[str, Any] = {"include_dashboard": False}
             if self.address is None:
                 kwargs["num_cpus"] = self.workers or os.cpu_count()
+            else:
+                check_reachable(self.address)
             ray.init(address=self.address, **kwargs)
             self._started = True
         return self
