@@ -8,7 +8,7 @@ tendons, 1 ms RK4 physics step, 10 physics steps per control step). Timed, each 
 ``--steps`` control steps of random stimulations / torques:
 
 * ``hill env``: one simulation through ``MorphologyEnv.step`` (muscle state in Python);
-* ``hill batch``: ``--batch`` simulations through :class:`~myomorph.morphologies.hill_batch.HillBatch`;
+* ``hill batch``: ``--batch`` simulations through :class:`~myomorph.envs.hill_batch.HillBatch`;
 * ``torque rollout``: the same body with the ``torque`` morphology, ``--batch`` rollouts through
   ``mujoco.rollout`` on one thread (the baseline), and on all cores for reference.
 
@@ -34,7 +34,7 @@ from mujoco import rollout as mj_rollout
 
 from myomorph.envs import MorphologyEnv
 from myomorph.morphologies.hill import hill_test_arm
-from myomorph.morphologies.hill_batch import HillBatch
+from myomorph.envs.hill_batch import HillBatch
 from myomorph.tasks import Reaching
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from myomorph.envs import make_env
 from myomorph.optim import cmaes
 from myomorph.optim.problem import ControlProblem
-from myomorph.optim.rollout import EnvLoop
+from myomorph.envs.batch import EnvLoop
 
 
 def main() -> None:

@@ -403,7 +403,7 @@ def test_step_averaged_force_is_close_to_the_start_force():
 @pytest.mark.slow
 def test_three_substeps_are_converged_on_random_stimulation():
     """The substep choice of hill.py: 36 random 3 s episodes, 3 substeps per 1 ms step against 8."""
-    from myomorph.morphologies.hill_batch import HillBatch
+    from myomorph.envs.hill_batch import HillBatch
 
     rng = np.random.default_rng(5)
     pop, steps = 36, 300

@@ -1,4 +1,4 @@
-"""HillBatch (myomorph.morphologies.hill_batch) equals stepping the env once per sequence."""
+"""HillBatch (myomorph.envs.hill_batch) equals stepping the env once per sequence."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ pytest.importorskip("numba")
 
 from myomorph.envs import MorphologyEnv  # noqa: E402
 from myomorph.morphologies.hill import HillMuscle, hill_test_arm  # noqa: E402
-from myomorph.morphologies.hill_batch import HillBatch  # noqa: E402
-from myomorph.optim.rollout import EnvLoop  # noqa: E402
+from myomorph.envs.hill_batch import HillBatch  # noqa: E402
+from myomorph.envs.batch import EnvLoop  # noqa: E402
 from myomorph.tasks import Reaching  # noqa: E402
 
 

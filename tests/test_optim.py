@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from myomorph.envs import make_env
-from myomorph.optim import ControlProblem, EnvLoop, KnotControls, NativeBatch, ProcessPoolBatch
+from myomorph.envs.batch import EnvLoop, NativeBatch, ProcessPoolBatch
+from myomorph.optim import ControlProblem, KnotControls
 from myomorph.optim import cmaes, mpc
 from myomorph.perturbations import AddedMass
 
@@ -163,7 +164,7 @@ def test_batched_cost_equals_the_env_rewards(task, rng):
 
 
 def test_hill_arm_rollouts_are_the_same_in_a_process_pool(rng):
-    from myomorph.optim import make_simulator
+    from myomorph.envs.batch import make_simulator
 
     args = {"task": "ArmHillSmoothReach", "morphology": "muscle"}
     u = rng.uniform(0, 1, size=(4, 15, 6))

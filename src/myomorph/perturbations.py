@@ -175,14 +175,15 @@ class Perturbed(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, *perturbations) -> None:
-        from myomorph.envs import MorphologyEnv
-
+        # a myomorph env records its constructor arguments, perturbations included (duck-typed:
+        # this module sits below myomorph.envs and does not import it)
         inner = env.unwrapped
-        if not isinstance(inner, MorphologyEnv):
+        init_args = getattr(inner, "_init_args", None)
+        if not isinstance(init_args, dict) or "perturbations" not in init_args:
             raise TypeError(f"Perturbed wraps myomorph envs, got {type(inner).__name__}")
-        args = dict(inner._init_args)
+        args = dict(init_args)
         args["perturbations"] = tuple(args.get("perturbations", ())) + tuple(perturbations)
-        rebuilt = MorphologyEnv(**args)
+        rebuilt = type(inner)(**args)
         if env.spec is not None and env.spec.max_episode_steps:
             rebuilt = gym.wrappers.TimeLimit(rebuilt, env.spec.max_episode_steps)
         super().__init__(rebuilt)

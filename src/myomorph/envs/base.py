@@ -10,9 +10,10 @@ import numpy as np
 
 from myomorph.health import HealthMonitor, disable_autoreset
 from myomorph.models import BodyModel
-from myomorph.morphologies import Morphology, ObsTerm, make_morphology
+from myomorph.morphologies import Morphology, make_morphology
 from myomorph.morphologies.base import fast_index
 from myomorph.tasks import Task
+from myomorph.terms import ObsTerm
 
 
 class MorphologyEnv(gym.Env):

@@ -9,20 +9,35 @@ Learners never look inside a morphology: they see an action space and the env.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
+from typing import Protocol
 
 import mujoco
 import numpy as np
 
 from myomorph.models.base import BodyModel
+from myomorph.terms import ObsTerm  # noqa: F401  (re-exported: morphologies build their terms from it)
 
 
-@dataclass(frozen=True)
-class ObsTerm:
-    """A named block of the observation vector."""
+class BatchKernel(Protocol):
+    """What a Python-stepped morphology offers for batched open-loop simulation.
 
-    name: str
-    size: int
+    ``Morphology.batch_kernel(datas)`` returns one, holding the morphology's state for P
+    simulations (one ``MjData`` each); :class:`myomorph.envs.hill_batch.HillBatch` drives it,
+    per physics step: MuJoCo's position and velocity stages, ``forces()``, the physics step,
+    ``advance()``.
+    """
+
+    def set_controls(self, controls: np.ndarray) -> None:
+        """Controls (P, n_actions) held from now on."""
+
+    def forces(self) -> None:
+        """Write each simulation's ``ctrl`` for the state its ``MjData`` holds."""
+
+    def advance(self) -> None:
+        """A physics step was taken."""
+
+    def outputs(self) -> dict[str, np.ndarray]:
+        """Per-actuator quantities (P, n) of the current state, e.g. ``force``, ``activation``."""
 
 
 class Morphology(abc.ABC):
@@ -94,11 +109,14 @@ class Morphology(abc.ABC):
     def set_state(self, state: np.ndarray) -> None:
         """Restore what ``get_state`` returned."""
 
-    def batch_simulator(self, env, seed: int):
-        """A simulator of many open-loop rollouts at once for this morphology's envs, or None.
+    #: True when :meth:`batch_kernel` returns a kernel (``myomorph.envs.batch`` then uses it).
+    has_batch_kernel: bool = False
 
-        Native morphologies need none (``mujoco.rollout`` does it); Python-stepped ones may
-        vectorise their own state over a batch (the Hill muscle does).
+    def batch_kernel(self, datas: list[mujoco.MjData]) -> BatchKernel | None:
+        """This morphology's state vectorised over simulations (one ``MjData`` each), or None.
+
+        Called right after the env was reset or set to a state. Native morphologies need none
+        (``mujoco.rollout`` does it); Python-stepped ones may offer one (the Hill muscle does).
         """
         return None
 

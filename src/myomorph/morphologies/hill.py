@@ -117,7 +117,7 @@ import numpy as np
 from myomorph.models.base import ASSETS, BodyModel
 from myomorph.morphologies import hill_kernels as hk
 from myomorph.morphologies._actuators import add_joint_actuator
-from myomorph.morphologies.base import Morphology, ObsTerm
+from myomorph.morphologies.base import Morphology
 from myomorph.muscles import (
     HILL_FIELDS,
     ActivationParams,
@@ -130,6 +130,7 @@ from myomorph.muscles import (
 )
 from myomorph.muscles import hill as hill_np
 from myomorph.muscles.fast import pack_activation, pack_params
+from myomorph.terms import ObsTerm
 
 ABLATIONS = ("fl", "fv", "activation")
 _FLAGS = {"fl": hk.ABLATE_FL, "fv": hk.ABLATE_FV, "activation": hk.ABLATE_ACT}
@@ -525,10 +526,10 @@ class HillMuscle(Morphology):
         self._cur = 1 - self._cur
         self._pending = False
 
-    def batch_simulator(self, env, seed: int):
-        from myomorph.morphologies.hill_batch import HillBatch
+    has_batch_kernel = True
 
-        return HillBatch(env, seed)
+    def batch_kernel(self, datas) -> hk.HillBatchKernel:
+        return hk.HillBatchKernel(self, datas)
 
     def get_state(self) -> np.ndarray:
         c = self._cur

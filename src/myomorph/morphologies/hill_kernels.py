@@ -1,7 +1,7 @@
 """Numba kernels of the Hill muscle coupling: one physics step of muscle maths for a batch.
 
 Shared by the env morphology (:class:`~myomorph.morphologies.hill.HillMuscle`, a batch of one)
-and the batched simulator (:mod:`~myomorph.morphologies.hill_batch`), so both run the very same
+and the batched simulator (:class:`HillBatchKernel`, driven by :mod:`myomorph.envs.hill_batch`), so both run the very same
 compiled arithmetic (the batch test compares them bit for bit).
 
 * :func:`step_kernel` advances ``(gamma, l_CE)`` of an (m, n) batch over one physics step with
@@ -27,6 +27,7 @@ compiled arithmetic (the batch test compares them bit for bit).
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 from myomorph.muscles import fast
 from myomorph.muscles.fast import (
@@ -227,7 +228,63 @@ def typed_views(arrays) -> numba.typed.List:
     return out
 
 
+class HillBatchKernel:
+    """The Hill muscle's batch kernel (:class:`~myomorph.morphologies.base.BatchKernel`): the
+    muscle state of P simulations, one compiled call per physics step for all of them.
+
+    Built by ``HillMuscle.batch_kernel(datas)`` right after the env was reset (or set to a
+    state): every simulation starts from the morphology's current muscle state.
+
+    Args:
+        morph: the bound :class:`~myomorph.morphologies.hill.HillMuscle` of the env.
+        datas: one ``MjData`` per simulation (copies of the env's data).
+    """
+
+    def __init__(self, morph, datas) -> None:
+        pop, n = len(datas), len(morph.muscle_names)
+        c0 = morph._cur
+        self._S = np.empty((2, 2, pop, n))
+        self._S[0] = morph._S[c0, :, 0][:, None, :]
+        self._W = np.empty((7, pop, n))
+        self._W[:] = morph._W[:, 0][:, None, :]
+        self._cur = 0
+        self._morph = morph
+        self._ctrls = typed_views([d.ctrl for d in datas])
+        self._lever = morph.constant_lever_arms
+        if self._lever:
+            self._Qs, self._QVs = typed_views([d.qpos for d in datas]), typed_views([d.qvel for d in datas])
+            self._R0 = np.ascontiguousarray(np.broadcast_to(morph._R0, (pop, *morph._R0.shape[1:])))
+            self._l0 = np.ascontiguousarray(np.broadcast_to(morph._l0, (pop, n)))
+            self._q0 = np.ascontiguousarray(np.broadcast_to(morph._q0, (pop, morph._q0.shape[1])))
+        else:
+            self._Ls, self._DLs = typed_views([d.ten_length for d in datas]), typed_views([d.ten_velocity for d in datas])
+        self._cfg = (morph._dt, morph.n_substeps, morph._method, morph.flags, morph.coupling == "average",
+                     morph._P, morph._act)
+
+    def set_controls(self, controls: np.ndarray) -> None:
+        """Stimulations (P, n) held from now on."""
+        self._W[0] = controls
+
+    def forces(self) -> None:
+        """Each simulation's ``ctrl`` for its current state (after MuJoCo's position and
+        velocity stages), and the muscle state at the end of the coming physics step."""
+        m, S, W, c = self._morph, self._S, self._W, self._cur
+        if self._lever:
+            lever_step(self._Qs, self._QVs, self._ctrls, m._qadr, m._dadr, m._aid, self._R0, self._l0, self._q0,
+                       S, W, c, *self._cfg)
+        else:
+            tendon_step(self._Ls, self._DLs, self._ctrls, m._tid, m._aid, S, W, c, *self._cfg)
+
+    def advance(self) -> None:
+        """The physics step was taken: its end state becomes the current one."""
+        self._cur = 1 - self._cur
+
+    def outputs(self) -> dict[str, np.ndarray]:
+        """F_MTU and activation (P, n) at the current state (views: copy to keep)."""
+        return {"force": self._W[3], "activation": self._W[5]}
+
+
 __all__ = [
-    "ABLATE_ACT", "ABLATE_FL", "ABLATE_FV", "lever_step", "new_warnings",
+    "ABLATE_ACT", "ABLATE_FL", "ABLATE_FV", "HillBatchKernel", "lever_step", "new_warnings",
     "step_kernel", "tendon_step", "typed_views",
 ]

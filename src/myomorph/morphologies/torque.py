@@ -7,7 +7,8 @@ import numpy as np
 
 from myomorph.models.base import BodyModel
 from myomorph.morphologies._actuators import add_joint_actuator
-from myomorph.morphologies.base import Morphology, ObsTerm, check_positive, per_joint
+from myomorph.morphologies.base import Morphology, check_positive, per_joint
+from myomorph.terms import ObsTerm
 
 
 class _JointMotors(Morphology):

@@ -29,8 +29,8 @@ import nlopt
 import numpy as np
 
 from myomorph.envs import make_env
+from myomorph.envs.batch import EnvLoop, NativeBatch, Trajectories
 from myomorph.optim.problem import CostFunction, task_cost
-from myomorph.optim.rollout import EnvLoop, NativeBatch, Trajectories
 
 
 @dataclass
@@ -236,7 +236,6 @@ def run_mpc(config: dict, run) -> dict:
     Writes ``mpc_trajectory.npz`` (plant and open-loop joint trajectories, controls).
     """
     from myomorph.optim.oc import build_problem, env_args, optimise_with_checkpoints
-    from myomorph.optim.rollout import EnvLoop
     from myomorph.perturbations import AddedMass
 
     problem = build_problem(config)

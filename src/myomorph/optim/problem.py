@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 from myomorph.envs import make_env
+from myomorph.envs.batch import Trajectories, make_simulator
 from myomorph.optim.controls import KnotControls
-from myomorph.optim.rollout import Trajectories, make_simulator
 
 CostFunction = Callable[[Trajectories], tuple[np.ndarray, dict[str, np.ndarray]]]
 

@@ -41,8 +41,8 @@ import numpy as np
 
 from myomorph.models.arm_hill import BALL_RADIUS, BALL_START, HAND_RADIUS, sensor_slices
 from myomorph.models.base import BodyModel
-from myomorph.morphologies.base import ObsTerm
 from myomorph.tasks.base import StepResult, Task
+from myomorph.terms import ObsTerm
 
 DURATION = 0.7  # s
 HIT_TOL = 1e-3  # m/s

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from myomorph.models.base import BodyModel
-from myomorph.morphologies.base import ObsTerm
+from myomorph.terms import ObsTerm
 
 
 @dataclass

@@ -28,8 +28,8 @@ import mujoco
 import numpy as np
 
 from myomorph.models.base import BodyModel
-from myomorph.morphologies.base import ObsTerm
 from myomorph.tasks.base import StepResult, Task
+from myomorph.terms import ObsTerm
 
 
 class Reaching(Task):

@@ -63,8 +63,8 @@ import numpy as np
 
 from myomorph.models.arm_hill import remove_ball
 from myomorph.models.base import BodyModel
-from myomorph.morphologies.base import ObsTerm
 from myomorph.tasks.base import StepResult, Task
+from myomorph.terms import ObsTerm
 
 THETA_DES = (math.pi / 2, math.pi / 2)  # rad, shoulder and elbow (paper Suppl. D)
 S_THETA = (2.45, 2.45)  # rad (Table 5)

@@ -1,20 +1,20 @@
-"""Many open-loop stimulation sequences of one Hill-muscle env at once, for optimal control.
+"""Many open-loop control sequences of one Python-stepped env at once, for optimal control.
 
-:class:`HillBatch` has the interface of the simulators in :mod:`myomorph.optim.rollout`:
-``simulate(controls, initial=None) -> Trajectories`` with controls of shape
-(population, control steps, n_muscles) and the trajectories at the control step, the initial
-state included. It keeps one ``MjData`` per simulation (copies of the env's data at the
-initial state) and advances all of them physics step by physics step: the Python loop runs
-over time steps (and, for MuJoCo's calls, over the simulations), the muscle maths of the whole
-(population, n_muscles) batch is one compiled call per physics step
-(:mod:`~myomorph.morphologies.hill_kernels`, the same kernel the env's morphology runs).
+:class:`HillBatch` drives a morphology's batch kernel (``Morphology.batch_kernel``, see
+:class:`~myomorph.morphologies.base.BatchKernel`; today the Hill muscle's
+:class:`~myomorph.morphologies.hill_kernels.HillBatchKernel`) with the interface of the
+simulators in :mod:`myomorph.envs.batch`: ``simulate(controls, initial=None) -> Trajectories``
+with controls of shape (population, control steps, n_actions) and the trajectories at the
+control step, the initial state included. It keeps one ``MjData`` per simulation (copies of the
+env's data at the initial state) and advances all of them physics step by physics step: the
+Python loop runs over time steps (and, for MuJoCo's calls, over the simulations), the
+morphology's maths of the whole batch is one compiled call per physics step.
 
-The calls per simulation reproduce the env's (``MorphologyEnv.step`` with a
-:class:`~myomorph.morphologies.hill.HillMuscle`) exactly, so the results equal stepping the
-env once per sequence bit for bit (``tests/test_hill_coupling.py``):
+The calls per simulation reproduce the env's (``MorphologyEnv.step``) exactly, so the results
+equal stepping the env once per sequence bit for bit (``tests/test_hill_coupling_batch.py``):
 
-* per physics step: MuJoCo's position and velocity stages for the current state, the muscle
-  kernel (``ctrl``), then the physics step. With MuJoCo's RK4 that is ``mj_fwdPosition``,
+* per physics step: MuJoCo's position and velocity stages for the current state, the kernel
+  (``ctrl``), then the physics step. With MuJoCo's RK4 that is ``mj_fwdPosition``,
   ``mj_fwdVelocity``, ``mj_step`` (the env's own sequence); with Euler or implicit
   integrators ``mj_step1`` and ``mj_step2``, which compute the same numbers without redoing
   the position stage;
@@ -28,60 +28,59 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from myomorph.envs import MorphologyEnv
+from myomorph.envs.base import MorphologyEnv
+from myomorph.envs.batch import Trajectories
 from myomorph.health import WATCHED_WARNINGS as _WARNING_IDS
 from myomorph.morphologies import hill_kernels as hk
-from myomorph.morphologies.hill import HillMuscle
-from myomorph.optim.rollout import Trajectories
 
 # integrators that mj_step1 / mj_step2 reproduce (MuJoCo's RK4 is not split)
 _SPLIT = tuple(getattr(mujoco.mjtIntegrator, f"mjINT_{k}") for k in ("EULER", "IMPLICIT", "IMPLICITFAST"))
 
 
 class HillBatch:
-    """Batched simulation of a Hill-muscle env for populations of stimulation sequences.
+    """Batched simulation of an env whose morphology has a batch kernel (the Hill muscle).
 
     Args:
-        env: a :class:`~myomorph.envs.MorphologyEnv` (or a wrapper of one) whose morphology is
-            a :class:`~myomorph.morphologies.hill.HillMuscle`.
+        env: a :class:`~myomorph.envs.MorphologyEnv` (or a wrapper of one) whose morphology
+            has ``has_batch_kernel`` (a :class:`~myomorph.morphologies.hill.HillMuscle`).
         seed: the reset seed that fixes the initial state (when ``simulate`` gets none).
 
-    After ``simulate``, ``muscle_force`` (P, T + 1, n) and ``muscle_activation`` hold F_MTU and
-    a at each recorded state, and the env is left at the initial state.
+    After ``simulate``, ``muscle_force`` (P, T + 1, n) and ``muscle_activation`` hold the
+    kernel's ``force`` and ``activation`` outputs (F_MTU and a) at each recorded state, and the
+    env is left at the initial state.
     """
 
     def __init__(self, env, seed: int = 0) -> None:
         env = getattr(env, "unwrapped", env)
-        if not isinstance(env, MorphologyEnv) or not isinstance(env.morphology, HillMuscle):
-            raise TypeError(f"HillBatch needs a myomorph env with the hill morphology, got {env!r}")
+        if not isinstance(env, MorphologyEnv) or not env.morphology.has_batch_kernel:
+            raise TypeError(f"HillBatch needs a myomorph env whose morphology has a batch kernel (hill), got {env!r}")
         self.env, self.seed = env, seed
-        self.morph: HillMuscle = env.morphology
         self._datas: list[mujoco.MjData] = []
         self.muscle_force = np.zeros((0, 0, 0))
         self.muscle_activation = np.zeros((0, 0, 0))
 
     def _check_controls(self, controls) -> np.ndarray:
         controls = np.asarray(controls, dtype=np.float64)
-        n = len(self.morph.muscle_names)
+        n = self.env.action_space.shape[0]
         if controls.ndim != 3 or controls.shape[2] != n:
             raise ValueError(f"controls must have shape (population, steps, {n}), got {controls.shape}")
         if not np.isfinite(controls).all():
             raise ValueError("controls contain NaN or inf")
-        return np.clip(controls, 0.0, 1.0)
+        return np.clip(controls, self.env.action_space.low, self.env.action_space.high)
 
     def simulate(self, controls, initial: dict[str, np.ndarray] | None = None) -> Trajectories:
         """Simulate each sequence from the env's reset state (or from ``initial``, a state of
         ``MorphologyEnv.get_sim_state()``).
 
         Args:
-            controls: (P, T, n_muscles) stimulations, held for one control step each.
+            controls: (P, T, n_actions) controls, held for one control step each.
             initial: optional start state.
 
         Returns:
-            :class:`~myomorph.optim.rollout.Trajectories` with qpos, qvel, sensordata of shape
+            :class:`~myomorph.envs.batch.Trajectories` with qpos, qvel, sensordata of shape
             (P, T + 1, .) and ``diverged`` (P,).
         """
-        env, morph, model = self.env, self.morph, self.env.model
+        env, model = self.env, self.env.model
         controls = self._check_controls(controls)
         pop, steps, n = controls.shape
         if initial is None:
@@ -93,31 +92,7 @@ class HillBatch:
         datas = self._datas[:pop]
         for d in datas:
             mujoco.mj_copyData(d, model, env.data)
-
-        # batch buffers, initialised from the morphology's state (see HillMuscle.bind)
-        c0 = morph._cur
-        S = np.empty((2, 2, pop, n))
-        S[0] = morph._S[c0, :, 0][:, None, :]
-        W = np.empty((7, pop, n))
-        W[:] = morph._W[:, 0][:, None, :]
-        cur = 0
-        ctrls = hk.typed_views([d.ctrl for d in datas])
-        lever = morph.constant_lever_arms
-        if lever:
-            Qs, QVs = hk.typed_views([d.qpos for d in datas]), hk.typed_views([d.qvel for d in datas])
-            R0 = np.ascontiguousarray(np.broadcast_to(morph._R0, (pop, *morph._R0.shape[1:])))
-            l0 = np.ascontiguousarray(np.broadcast_to(morph._l0, (pop, n)))
-            q0 = np.ascontiguousarray(np.broadcast_to(morph._q0, (pop, morph._q0.shape[1])))
-        else:
-            Ls, DLs = hk.typed_views([d.ten_length for d in datas]), hk.typed_views([d.ten_velocity for d in datas])
-        average = morph.coupling == "average"
-        cfg = (morph._dt, morph.n_substeps, morph._method, morph.flags, average, morph._P, morph._act)
-
-        def kernel(c: int) -> None:
-            if lever:
-                hk.lever_step(Qs, QVs, ctrls, morph._qadr, morph._dadr, morph._aid, R0, l0, q0, S, W, c, *cfg)
-            else:
-                hk.tendon_step(Ls, DLs, ctrls, morph._tid, morph._aid, S, W, c, *cfg)
+        kernel = env.morphology.batch_kernel(datas)
 
         warnings = hk.typed_views([d.warning.number for d in datas])
         totals = np.array([int(d.warning.number[_WARNING_IDS].sum()) for d in datas], dtype=np.int64)
@@ -131,27 +106,28 @@ class HillBatch:
         force = np.empty((pop, steps + 1, n))
         activation = np.empty((pop, steps + 1, n))
         qpos[:, 0], qvel[:, 0], sensordata[:, 0] = env.data.qpos, env.data.qvel, env.data.sensordata
-        force[:, 0], activation[:, 0] = W[3], W[5]
+        out = kernel.outputs()
+        force[:, 0], activation[:, 0] = out["force"], out["activation"]
         frame_skip = env.frame_skip
         for t in range(steps):
-            W[0] = controls[:, t]
+            kernel.set_controls(controls[:, t])
             for _ in range(frame_skip):
                 if not live:
                     break
                 if split:
                     for d in live:
                         mujoco.mj_step1(model, d)
-                    kernel(cur)
+                    kernel.forces()
                     for d in live:
                         mujoco.mj_step2(model, d)
                 else:
                     for d in live:
                         mujoco.mj_fwdPosition(model, d)
                         mujoco.mj_fwdVelocity(model, d)
-                    kernel(cur)
+                    kernel.forces()
                     for d in live:
                         mujoco.mj_step(model, d)
-                cur = 1 - cur
+                kernel.advance()
                 if hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
                     live = [d for d, ok in zip(datas, alive) if ok]
             # the env's closing forward: forces of the new state, sensors, solver warm start
@@ -159,14 +135,15 @@ class HillBatch:
                 mujoco.mj_fwdPosition(model, d)
                 mujoco.mj_fwdVelocity(model, d)
             if live:
-                kernel(cur)
+                kernel.forces()
             for d in live:
                 mujoco.mj_forward(model, d)
             if live and hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
                 live = [d for d, ok in zip(datas, alive) if ok]
             for p, d in enumerate(datas):
                 qpos[p, t + 1], qvel[p, t + 1], sensordata[p, t + 1] = d.qpos, d.qvel, d.sensordata
-            force[:, t + 1], activation[:, t + 1] = W[3], W[5]
+            out = kernel.outputs()
+            force[:, t + 1], activation[:, t + 1] = out["force"], out["activation"]
         self.muscle_force, self.muscle_activation = force, activation
         bad = ~(np.isfinite(qpos).all(axis=(1, 2)) & np.isfinite(qvel).all(axis=(1, 2)))
         return Trajectories(qpos, qvel, sensordata, ~alive | bad, env.dt)

@@ -10,8 +10,10 @@ from the env's reset state or from ``initial``, a state of ``MorphologyEnv.get_s
 * :class:`EnvLoop`: the plain sequential loop through ``env.step``: the reference the others are
   tested against, and the way to simulate Python-stepped morphologies.
 * :class:`ProcessPoolBatch`: chunks of the population in a process pool over the cores.
-  Each worker uses the morphology's own batch simulator where it has one (the Hill muscle's
-  :class:`~myomorph.morphologies.hill_batch.HillBatch`).
+  Each worker uses the morphology's batch kernel where it has one (the Hill muscle's, driven by
+  :class:`~myomorph.envs.hill_batch.HillBatch`).
+
+:func:`make_simulator` picks the fastest exact one for an env.
 
 A simulation that diverges is flagged in ``Trajectories.diverged`` (its states after divergence
 are not meaningful); optimisers give it a finite penalty.
@@ -28,7 +30,10 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from myomorph.envs import MorphologyEnv, make_env
+from myomorph.envs.base import MorphologyEnv
+from myomorph.envs.registry import make_env
+
+__all__ = ["EnvLoop", "NativeBatch", "ProcessPoolBatch", "Trajectories", "make_simulator"]
 
 _DIVERGED = 1e8  # |qpos| or |qvel| beyond this counts as diverged (MuJoCo's own limit is 1e10)
 
@@ -181,12 +186,21 @@ class EnvLoop:
 _WORKER_SIMULATORS: dict[str, Any] = {}
 
 
+def _in_process(env: MorphologyEnv, seed: int):
+    """The simulator of a Python-stepped env in this process: the morphology's batch kernel
+    driven by :class:`~myomorph.envs.hill_batch.HillBatch` where it has one, else the env loop."""
+    if env.morphology.has_batch_kernel:
+        from myomorph.envs.hill_batch import HillBatch  # numba loads only for such morphologies
+
+        return HillBatch(env, seed)
+    return EnvLoop(env, seed)
+
+
 def _worker_simulator(env_args: dict[str, Any], seed: int):
     """This worker process's simulator for an env (built once, then reused)."""
     key = repr((sorted(env_args.items()), seed))
     if key not in _WORKER_SIMULATORS:
-        env = make_env(**env_args)
-        _WORKER_SIMULATORS[key] = env.morphology.batch_simulator(env, seed) or EnvLoop(env, seed)
+        _WORKER_SIMULATORS[key] = _in_process(make_env(**env_args), seed)
     return _WORKER_SIMULATORS[key]
 
 
@@ -195,8 +209,8 @@ def _simulate_chunk(env_args: dict[str, Any], seed: int, controls: np.ndarray, i
 
 
 class ProcessPoolBatch:
-    """The population split into one chunk per worker process, each simulated by the
-    morphology's batch simulator (the Hill muscle's) or else the plain :class:`EnvLoop`.
+    """The population split into one chunk per worker process, each simulated with the
+    morphology's batch kernel (the Hill muscle's) or else the plain :class:`EnvLoop`.
 
     Args:
         env_args: ``make_env`` keyword arguments (``task``, ``morphology``, ...), so workers can
@@ -228,7 +242,7 @@ class ProcessPoolBatch:
 
 def make_simulator(env_args: dict[str, Any], seed: int = 0, workers: int | None = None):
     """The fastest exact simulator for an env: ``mujoco.rollout`` over threads for native
-    morphologies; otherwise the morphology's own batch simulator (the Hill muscle's) or the env
+    morphologies; otherwise the morphology's batch kernel (the Hill muscle's) or the env
     loop, in a process pool over ``workers`` processes when there are several (processes beat
     threads here: the Python between MuJoCo calls holds the GIL)."""
     env = make_env(**env_args)
@@ -237,4 +251,4 @@ def make_simulator(env_args: dict[str, Any], seed: int = 0, workers: int | None 
         return NativeBatch(env, seed, nthread=n)
     if n > 1:
         return ProcessPoolBatch(env_args, seed, n)
-    return env.morphology.batch_simulator(env, seed) or EnvLoop(env, seed)
+    return _in_process(env, seed)
