@@ -165,10 +165,14 @@ def test_unknown_backend(tmp_path):
         run_spec(write_spec(tmp_path), tmp_path / "out", backend="gpu", log=None)
 
 
+def bad_return(config, run):
+    return 3
+
+
 def test_a_learner_returning_no_dict_fails(tmp_path, monkeypatch):
     from myomorph.experiments import learners
 
-    monkeypatch.setitem(learners._REGISTRY, "bad-return", lambda config, run: 3)
+    monkeypatch.setitem(learners.LEARNERS, "bad-return", f"{__name__}:bad_return")
     spec = write_spec(tmp_path, 'name = "b"\nlearner = "bad-return"\nseeds = [1]\n')
     res = run_spec(spec, tmp_path / "out", backend="serial", log=None)
     assert res.runs[0].status == "failed" and "returned int, not a dict" in res.runs[0].error

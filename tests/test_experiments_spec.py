@@ -2,8 +2,9 @@
 
 import pytest
 
-from myomorph.experiments import (LAZY_LEARNERS, LearnerError, SpecError, available_specs,
+from myomorph.experiments import (LEARNERS, LearnerError, SpecError, available_specs,
                                   get_learner, load_spec, parse_spec, register_learner)
+from myomorph.experiments.learners import learner
 from myomorph.experiments.spec import run_id
 
 GOOD = """
@@ -120,7 +121,7 @@ def test_unknown_learner_is_a_clear_error():
 
 
 def test_unimportable_lazy_learner_names_it(monkeypatch):
-    monkeypatch.setitem(LAZY_LEARNERS, "ghost", "myomorph.no_such_module:run")
+    monkeypatch.setitem(LEARNERS, "ghost", "myomorph.no_such_module:run")
     with pytest.raises(LearnerError,
                        match="learner 'ghost': cannot import 'myomorph.no_such_module'"):
         get_learner("ghost")
@@ -128,20 +129,29 @@ def test_unimportable_lazy_learner_names_it(monkeypatch):
         get_learner("myomorph.experiments.toy:nope")
 
 
-def test_lazy_entries_for_the_real_learners():
-    assert LAZY_LEARNERS["cmaes"] == "myomorph.optim.oc:run_oc"
-    assert LAZY_LEARNERS["mpc"] == "myomorph.optim.mpc:run_mpc"
-    assert LAZY_LEARNERS["mpo"] == "myomorph.rl.learner:run_mpo"
+def test_table_entries_for_the_real_learners():
+    assert LEARNERS["cmaes"] == "myomorph.experiments.adapters.cmaes:run_cmaes"
+    assert LEARNERS["mpc"] == "myomorph.experiments.adapters.mpc:run_mpc"
+    assert LEARNERS["mpo"] == "myomorph.rl.learner:run_mpo"
+    from myomorph.optim.config import MPCConfig, OCConfig
+
+    assert get_learner("cmaes").config is OCConfig and get_learner("mpc").config is MPCConfig
 
 
-def test_register_learner_and_dotted_path():
-    @register_learner("test-const")
-    def const(config, run):
-        return {"v": 1}
+def const(config, run):
+    return {"v": 1}
 
+
+def test_the_table_is_the_one_registration_path(monkeypatch):
+    annotated = learner(report={"metrics": ["v"]})(lambda config, run: {})
+    assert annotated.report_defaults == {"metrics": ["v"]}
+    with pytest.raises(LearnerError, match="unknown learner 'test-const'"):
+        get_learner("test-const")  # a decorator registers nothing
+    with pytest.raises(LearnerError, match="add 'test-const'"):
+        register_learner("test-const")(const)
+    monkeypatch.setitem(LEARNERS, "test-const", f"{__name__}:const")
+    assert register_learner("test-const")(const) is const
     assert get_learner("test-const") is const
-    with pytest.raises(LearnerError, match="already registered"):
-        register_learner("test-const")(lambda config, run: {})
     fn = get_learner("myomorph.experiments.toy:run_toy_cmaes")
     assert fn is get_learner("toy-cmaes")
     spec = parse_spec(GOOD.replace('learner = "toy-cmaes"', 'learner = "test-const"'))

@@ -57,6 +57,6 @@ def test_mpc_learner_runs_and_reports_open_loop_and_closed_loop(tmp_path):
     curve = traj["cost_over_time"]
     assert curve.shape == (90,) and curve[-1] == pytest.approx(result["mpc_cost"])
     assert np.all(np.diff(curve) >= -1e-9)  # smooth reaching's cost only accumulates
-    from myomorph.optim.mpc import plot_sweep
+    from myomorph.report.mpc import plot_sweep
 
     assert plot_sweep(run_dir.parent).stat().st_size > 0

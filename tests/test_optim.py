@@ -71,19 +71,19 @@ def test_diverged_rollouts_get_a_finite_counted_penalty():
 
 
 def test_knot_controls_hold_and_linear():
-    hold = KnotControls(np.array([-1.0]), np.array([1.0]), duration=0.9, c=0.3, dt=0.01)
+    hold = KnotControls(np.array([-1.0]), np.array([1.0]), duration=0.9, c=0.3, control_dt=0.01)
     assert hold.n_knots == 3 and hold.steps == 90
     u = hold.controls(np.array([0.0, 0.5, 1.0]))[0, :, 0]
     np.testing.assert_array_equal(u[:30], -1.0)
     np.testing.assert_array_equal(u[30:60], 0.0)
     np.testing.assert_array_equal(u[60:], 1.0)
-    lin = KnotControls(np.array([0.0]), np.array([1.0]), duration=0.9, c=0.3, dt=0.01, interpolation="linear")
+    lin = KnotControls(np.array([0.0]), np.array([1.0]), duration=0.9, c=0.3, control_dt=0.01, interpolation="linear")
     v = lin.controls(np.array([0.0, 1.0, 1.0, 0.0]))[0, :, 0]
     assert lin.n_knots == 4 and v[0] == 0.0 and v[15] == pytest.approx(0.5) and v[30] == pytest.approx(1.0)
     with pytest.raises(ValueError, match="finer"):
-        KnotControls(np.zeros(1), np.ones(1), duration=0.9, c=0.001, dt=0.01)
+        KnotControls(np.zeros(1), np.ones(1), duration=0.9, c=0.001, control_dt=0.01)
     with pytest.raises(ValueError, match="interpolation"):
-        KnotControls(np.zeros(1), np.ones(1), duration=0.9, c=0.3, dt=0.01, interpolation="cubic")
+        KnotControls(np.zeros(1), np.ones(1), duration=0.9, c=0.3, control_dt=0.01, interpolation="cubic")
 
 
 def _problem(morphology="torque"):

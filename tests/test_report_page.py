@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from myomorph.experiments import register_learner, run_spec
+from myomorph.experiments import LEARNERS, run_spec
+from myomorph.experiments.learners import learner
 from myomorph.experiments.toy import DEFAULTS, run_toy_cmaes
 from myomorph.report import colour_for, report
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
 
 
-@register_learner("test-morph", defaults={**DEFAULTS, "morphology": "muscle"},
+@learner(defaults={**DEFAULTS, "morphology": "muscle"},
                   report={"metrics": ["best_cost"], "x": "evaluations", "logy": True})
 def morph_toy(config, run):
     """toy-cmaes under morphology names; (torque, seed 3) fails."""
@@ -42,7 +43,9 @@ def sweep(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
     spec = tmp / "morph.toml"
     spec.write_text(SPEC)
-    res = run_spec(spec, tmp / "out", backend="serial", log=None)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setitem(LEARNERS, "test-morph", f"{__name__}:morph_toy")
+        res = run_spec(spec, tmp / "out", backend="serial", log=None)
     assert res.counts["done"] == 10 and res.counts["failed"] == 2
     # one more run is unfinished: it counts as incomplete, not as done
     unfinished = next(r for r in res.runs if r.cell == {"morphology": "muscle", "sigma0": 0.5}

@@ -39,7 +39,9 @@ def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path):
     np.testing.assert_array_equal(rollouts[0].goals, robustness.fixed_goals(2))
     # the same goals, another load: the paths differ
     assert not np.allclose(rollouts[0].hand, rollouts[2].hand)
-    assert robustness.plot_sweep(tmp_path / "mpo_test").stat().st_size > 0
+    from myomorph.report.robustness import plot_sweep
+
+    assert plot_sweep(tmp_path / "mpo_test").stat().st_size > 0
 
 
 def test_reset_with_a_goal_fixes_it():

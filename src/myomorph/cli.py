@@ -71,6 +71,7 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
 
 
 def _cmd_step_response(args: argparse.Namespace) -> int:
+    from myomorph.report.step_response import plot
     from myomorph.studies import step_response
 
     bar = tqdm(total=len(step_response.MORPHOLOGIES), desc="step response", unit="morphology")
@@ -79,8 +80,9 @@ def _cmd_step_response(args: argparse.Namespace) -> int:
         bar.set_postfix_str(name)
         bar.update(1)
 
-    png, md, _ = step_response.run(Path(args.out), duration=args.duration, progress=progress)
+    data, md, _ = step_response.run(Path(args.out), duration=args.duration, progress=progress)
     bar.close()
+    png = plot(data)
     print(md.read_text())
     print(f"figure: {png}\ntable:  {md}")
     return 0
@@ -112,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_optional_commands(sub) -> None:
     """Commands of subpackages (experiments, RL) register themselves here."""
-    for module in ("myomorph.experiments.cli", "myomorph.experiments.hpo", "myomorph.optim.mpc", "myomorph.rl.cli"):
+    for module in ("myomorph.experiments.cli", "myomorph.experiments.hpo", "myomorph.report.cli", "myomorph.rl.cli"):
         try:
             mod = __import__(module, fromlist=["add_cli"])
         except ModuleNotFoundError as err:

@@ -1,24 +1,27 @@
-"""The learner registry.
+"""The learner table: the one place that names the runner's learners.
 
 A learner is a plain function ``fn(config: dict, run: RunContext) -> dict``: it reads its
 resolved config, does its work, logs rows with ``run.log_metrics``, checkpoints with
 ``run.save_checkpoint`` and resumes with ``run.load_checkpoint``, and returns a JSON-able dict
 that becomes ``result.json``. It raises on failure (the runner records ``error.json``).
 
-Learners are found by name in three ways, in this order:
+A spec names a learner by a key of :data:`LEARNERS` (``"module:function"``, imported on first
+use, so this package imports no learner eagerly) or by a ``"module:function"`` path directly.
+Adding a learner is one line here. The adapters live in :mod:`myomorph.experiments.adapters`
+(they import optim and rl; optim and rl never import the runner).
 
-1. registered with ``@register_learner("name", defaults=..., report=...)`` in a module that
-   has been imported;
-2. ``LAZY_LEARNERS``: name -> ``"module:function"``, imported on first use (so this package
-   never imports ``myomorph.optim`` or ``myomorph.rl`` eagerly; a module found this way may
-   also register itself under the name with the decorator);
-3. a ``"module:function"`` path given directly as the learner name.
+A learner function may describe its config with the :func:`learner` decorator, which only
+annotates the function (it registers nothing):
 
-``defaults`` (optional) makes the learner's config typed: spec keys that are not in the
-defaults are errors, values must have the default's type (an int is accepted for a float and
-converted), and the resolved config is ``defaults`` updated by the spec. ``report`` (optional)
-gives the report's default metrics, e.g. ``{"metrics": ["best_cost"], "x": "evaluations",
-"logy": True}``.
+* ``config``: a typed config class (``from_dict``, ``defaults()``, e.g.
+  :class:`myomorph.optim.config.OCConfig`): spec keys that are not fields are errors, values
+  are type-checked, and every run's resolved config is validated by ``config.from_dict``;
+* or ``defaults``: a dict; spec keys not in it are errors, values must have the default's type
+  (an int is accepted for a float and converted);
+* ``report``: the report's default metrics, e.g. ``{"metrics": ["best_cost"], "x":
+  "evaluations", "logy": True}``.
+
+The resolved config is the defaults updated by the spec.
 """
 
 from __future__ import annotations
@@ -29,50 +32,64 @@ from typing import Any, Callable
 
 Learner = Callable[[dict, Any], dict]
 
-LAZY_LEARNERS: dict[str, str] = {
-    "cmaes": "myomorph.optim.oc:run_oc",
-    "mpc": "myomorph.optim.mpc:run_mpc",
+#: name -> "module:function". The only registration path.
+LEARNERS: dict[str, str] = {
+    "cmaes": "myomorph.experiments.adapters.cmaes:run_cmaes",
+    "mpc": "myomorph.experiments.adapters.mpc:run_mpc",
+    # removed when the mpo adapter moves: "myomorph.experiments.adapters.mpo:run_mpo"
     "mpo": "myomorph.rl.learner:run_mpo",
     "toy-cmaes": "myomorph.experiments.toy:run_toy_cmaes",
 }
 
-_REGISTRY: dict[str, Learner] = {}
+#: The table's former name (kept for users of ``myomorph.experiments.LAZY_LEARNERS``).
+LAZY_LEARNERS = LEARNERS
 
 
 class LearnerError(LookupError):
     """An unknown learner, or one whose module cannot be imported."""
 
 
-def _qualname(fn: Callable) -> str:
-    return f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', repr(fn))}"
-
-
-def register_learner(name: str, *, defaults: dict | None = None,
-                     report: dict | None = None) -> Callable[[Learner], Learner]:
-    """Decorator: register ``fn`` under ``name`` (see the module docstring)."""
+def learner(*, config: Any = None, defaults: dict | None = None,
+            report: dict | None = None) -> Callable[[Learner], Learner]:
+    """Decorator: annotate a learner function with its config and report defaults (see the
+    module docstring). It registers nothing: the name lives in :data:`LEARNERS`."""
+    if config is not None and defaults is not None:
+        raise ValueError("give a learner either a config class or a defaults dict, not both")
 
     def decorate(fn: Learner) -> Learner:
-        old = _REGISTRY.get(name)
-        if old is not None and _qualname(old) != _qualname(fn):
-            raise LearnerError(f"learner {name!r} is already registered as {_qualname(old)}")
-        fn.learner_name = name
+        fn.config = config
         fn.defaults = copy.deepcopy(defaults) if defaults is not None else None
         fn.report_defaults = copy.deepcopy(report) if report is not None else None
-        _REGISTRY[name] = fn
         return fn
 
     return decorate
 
 
+def register_learner(name: str, *, defaults: dict | None = None,
+                     report: dict | None = None) -> Callable[[Learner], Learner]:
+    """The former decorator: now :func:`learner` plus a check that ``LEARNERS[name]`` names
+    this function (kept until the mpo adapter moves under ``experiments/adapters``)."""
+    annotate = learner(defaults=defaults, report=report)
+
+    def decorate(fn: Learner) -> Learner:
+        where = f"{fn.__module__}:{fn.__qualname__}"
+        if LEARNERS.get(name) != where:
+            raise LearnerError(f"learner {name!r}: add {name!r}: {where!r} to "
+                               "myomorph.experiments.learners.LEARNERS (the one learner table)")
+        return annotate(fn)
+
+    return decorate
+
+
 def known_learners() -> list[str]:
-    return sorted(set(_REGISTRY) | set(LAZY_LEARNERS))
+    """The names of :data:`LEARNERS`."""
+    return sorted(LEARNERS)
 
 
 def get_learner(name: str) -> Learner:
-    """The learner function for ``name``; raises ``LearnerError`` naming it if unavailable."""
-    if name in _REGISTRY:
-        return _REGISTRY[name]
-    target = LAZY_LEARNERS.get(name, name if ":" in name else None)
+    """The learner function for ``name`` (a table key or "module:function"); raises
+    ``LearnerError`` naming it if unavailable."""
+    target = LEARNERS.get(name, name if ":" in name else None)
     if target is None:
         raise LearnerError(f"unknown learner {name!r} (known: {', '.join(known_learners())}; "
                            "or give 'module:function')")
@@ -82,17 +99,25 @@ def get_learner(name: str) -> Learner:
     except Exception as exc:
         raise LearnerError(f"learner {name!r}: cannot import {module!r} "
                            f"({type(exc).__name__}: {exc})") from exc
-    if name in _REGISTRY:  # the module registered itself on import
-        return _REGISTRY[name]
     fn = getattr(mod, attr, None)
     if not callable(fn):
         raise LearnerError(f"learner {name!r}: {module!r} has no function {attr!r}")
     return fn
 
 
+def learner_config(fn: Learner) -> Any:
+    """The learner's typed config class, or None."""
+    return getattr(fn, "config", None)
+
+
 def learner_defaults(fn: Learner) -> dict | None:
+    """The learner's default config as a dict (from its config class or defaults), or None."""
+    config = learner_config(fn)
+    if config is not None:
+        return config.defaults()
     return copy.deepcopy(getattr(fn, "defaults", None))
 
 
 def learner_report_defaults(fn: Learner) -> dict:
+    """The learner's report defaults (``{}`` if none)."""
     return copy.deepcopy(getattr(fn, "report_defaults", None) or {})

@@ -39,7 +39,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .learners import get_learner, learner_defaults
+from .learners import get_learner, learner_config, learner_defaults
 
 TOP_KEYS = ("name", "description", "learner", "seeds", "base", "grid", "quick", "report")
 REPORT_KEYS = {"metrics": list, "x": str, "lines": str, "panels": list, "logy": bool}
@@ -87,13 +87,14 @@ class Spec:
     def expand(self, quick: bool = False) -> list[RunSpec]:
         """All runs (seed-major: every cell for the first seed, then the next seed...).
 
-        Imports the learner (its defaults type-check the config); raises SpecError or
-        LearnerError.
+        Imports the learner (its defaults type-check the config, its config class validates
+        every run's); raises SpecError or LearnerError.
         """
         seeds, base, grid = list(self.seeds), dict(self.base), dict(self.grid)
         where_base = {k: f"[base].{k}" for k in base}
         where_grid = {k: f"[grid].{k}" for k in grid}
-        defaults = learner_defaults(get_learner(self.learner))
+        fn = get_learner(self.learner)
+        defaults, config_class = learner_defaults(fn), learner_config(fn)
         for key, value in self.quick.items():
             if key == "seeds":
                 if quick:
@@ -118,6 +119,13 @@ class Spec:
             axes = {k: _check_axis_values(self, defaults, k, vals, where_grid[k])
                     for k, vals in grid.items()}
             combos = [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
+        if config_class is not None:
+            for cell in combos:
+                try:
+                    config_class.from_dict({**config0, **cell})
+                except (KeyError, TypeError, ValueError) as exc:
+                    where = "the run with " + ", ".join(f"{k}={v!r}" for k, v in cell.items()) if cell else "[base]"
+                    raise _err(self, where, exc.args[0] if exc.args else str(exc)) from exc
         runs, seen = [], set()
         for seed in seeds:
             for cell in combos:

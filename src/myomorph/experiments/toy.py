@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from .context import RunContext
-from .learners import register_learner
+from .learners import learner
 
 DEFAULTS = {
     "function": "rosenbrock",  # "rosenbrock" or "sphere"
@@ -50,8 +50,8 @@ def _objective(name: str, shift: float):
     raise ValueError(f"toy-cmaes: unknown function {name!r} (sphere, rosenbrock)")
 
 
-@register_learner("toy-cmaes", defaults=DEFAULTS,
-                  report={"metrics": ["best_cost"], "x": "evaluations", "logy": True})
+@learner(defaults=DEFAULTS,
+         report={"metrics": ["best_cost"], "x": "evaluations", "logy": True})
 def run_toy_cmaes(config: dict, run: RunContext) -> dict:
     import cma
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import cma
 import numpy as np
 
+from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem
 
 
@@ -78,11 +79,11 @@ def step(state: CMAState, problem: ControlProblem) -> dict:
     return row
 
 
-def optimize(problem: ControlProblem, generations: int = 100, popsize: int = 36, sigma: float = 0.2,
-             x0: float | np.ndarray = 0.5, seed: int = 1,
+def optimize(problem: ControlProblem, generations: int = OCConfig.generations, popsize: int = OCConfig.popsize,
+             sigma: float = OCConfig.sigma, x0: float | np.ndarray = OCConfig.x0, seed: int = 1,
              callback: Callable[[CMAState, dict], None] | None = None,
              state: CMAState | None = None) -> CMAState:
-    """Minimise the problem's cost; continue ``state`` when given.
+    """Minimise the problem's cost; continue ``state`` when given (defaults: :class:`OCConfig`'s).
 
     Args:
         problem: the open-loop control problem.

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from myomorph.optim.config import INTERPOLATIONS, OCConfig
+
 
 @dataclass(frozen=True)
 class KnotControls:
@@ -23,7 +25,7 @@ class KnotControls:
         low, high: the action bounds (per actuator).
         duration: the movement duration in s.
         c: the knot spacing (temporal control resolution) in s.
-        dt: the control step in s.
+        control_dt: the control step (the env's ``dt``) in s.
         interpolation: ``"hold"`` or ``"linear"``.
     """
 
@@ -31,22 +33,22 @@ class KnotControls:
     high: np.ndarray
     duration: float
     c: float
-    dt: float
-    interpolation: str = "hold"
+    control_dt: float
+    interpolation: str = OCConfig.interpolation
 
     def __post_init__(self) -> None:
-        for name in ("duration", "c", "dt"):
+        for name in ("duration", "c", "control_dt"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
-        if self.c < self.dt - 1e-12:
-            raise ValueError(f"control resolution c={self.c} is finer than the control step {self.dt}")
-        if self.interpolation not in ("hold", "linear"):
-            raise ValueError(f"unknown interpolation {self.interpolation!r}; choose 'hold' or 'linear'")
+        if self.c < self.control_dt - 1e-12:
+            raise ValueError(f"control resolution c={self.c} is finer than the control step {self.control_dt}")
+        if self.interpolation not in INTERPOLATIONS:
+            raise ValueError(f"unknown interpolation {self.interpolation!r}; choose one of {INTERPOLATIONS}")
 
     @property
     def steps(self) -> int:
         """Control steps in the movement."""
-        return int(round(self.duration / self.dt))
+        return int(round(self.duration / self.control_dt))
 
     @property
     def n_act(self) -> int:
@@ -68,7 +70,7 @@ class KnotControls:
         if x.shape[1] != self.dim:
             raise ValueError(f"x has {x.shape[1]} values per candidate, expected {self.dim}")
         knots = np.clip(x, 0.0, 1.0).reshape(len(x), self.n_knots, self.n_act)
-        t = np.arange(self.steps) * self.dt  # the time at which each control step starts
+        t = np.arange(self.steps) * self.control_dt  # the time at which each control step starts
         if self.interpolation == "hold":
             idx = np.minimum((t / self.c + 1e-9).astype(int), self.n_knots - 1)
             norm = knots[:, idx]

@@ -8,8 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from myomorph.envs import make_env
+from myomorph.envs import TASKS, make_env
 from myomorph.envs.batch import Trajectories, make_simulator
+from myomorph.optim.config import OCConfig
 from myomorph.optim.controls import KnotControls
 
 CostFunction = Callable[[Trajectories], tuple[np.ndarray, dict[str, np.ndarray]]]
@@ -24,14 +25,23 @@ def task_cost(env) -> CostFunction:
     return lambda traj: task.episode_cost(traj, model)
 
 
+def episode_duration(env_args: dict[str, Any], env=None) -> float:
+    """The task's episode length in seconds (its step limit times the env's control step)."""
+    env = env if env is not None else make_env(**env_args)
+    return TASKS[env_args["task"]].max_episode_steps * env.unwrapped.dt
+
+
 @dataclass
 class ControlProblem:
     """Scores populations of normalised knot vectors.
 
+    Defaults are :class:`~myomorph.optim.config.OCConfig`'s; :meth:`from_config` builds one
+    from a config.
+
     Args:
         env_args: ``make_env`` arguments (``task``, ``morphology``, and any env kwargs).
-        duration: movement duration (s).
-        c: control resolution (s).
+        duration: movement duration (s); 0 = the task's episode.
+        c: control resolution (s): one knot every ``c`` seconds.
         interpolation: ``"hold"`` or ``"linear"``.
         divergence_penalty: the cost of a rollout that diverged (finite, counted).
         seed: the reset seed of the initial state.
@@ -40,11 +50,11 @@ class ControlProblem:
     """
 
     env_args: dict[str, Any]
-    duration: float = 0.9
-    c: float = 0.3
-    interpolation: str = "hold"
-    divergence_penalty: float = 1e6
-    seed: int = 0
+    duration: float = OCConfig.duration
+    c: float = OCConfig.c
+    interpolation: str = OCConfig.interpolation
+    divergence_penalty: float = OCConfig.divergence_penalty
+    seed: int = OCConfig.reset_seed
     workers: int | None = None
     cost: CostFunction | None = None
     evaluations: int = field(default=0, init=False)
@@ -54,11 +64,20 @@ class ControlProblem:
         if not np.isfinite(self.divergence_penalty):
             raise ValueError("divergence_penalty must be finite")
         self.env = make_env(**self.env_args)
+        if self.duration <= 0:
+            self.duration = episode_duration(self.env_args, self.env)
         low, high = self.env.action_space.low, self.env.action_space.high
         self.param = KnotControls(low, high, self.duration, self.c, self.env.dt, self.interpolation)
         self.simulator = make_simulator(self.env_args, self.seed, self.workers)
         if self.cost is None:
             self.cost = task_cost(self.env)
+
+    @classmethod
+    def from_config(cls, config: OCConfig, cost: CostFunction | None = None) -> ControlProblem:
+        """The control problem an :class:`~myomorph.optim.config.OCConfig` describes."""
+        return cls(config.env_args(), duration=config.duration, c=config.c, interpolation=config.interpolation,
+                   divergence_penalty=config.divergence_penalty, seed=config.reset_seed,
+                   workers=config.workers or None, cost=cost)
 
     @property
     def dim(self) -> int:

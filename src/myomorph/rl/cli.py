@@ -62,13 +62,6 @@ def _play(args) -> int:
     return 0
 
 
-def _robustness(args) -> int:
-    from myomorph.rl.robustness import plot_sweep
-
-    print(f"figure: {plot_sweep(Path(args.sweep_dir), args.out, by=args.by)}")
-    return 0
-
-
 def add_cli(subparsers) -> None:
     """Add ``train`` and ``play`` to the main CLI."""
     p = subparsers.add_parser("train", help="train an RL agent (MPO) on any Gymnasium env with a Box action space")
@@ -89,9 +82,3 @@ def add_cli(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--video", help="write one episode as this MP4 file (needs a renderer and moviepy)")
     p.set_defaults(func=_play)
-
-    p = subparsers.add_parser("robustness", help="trajectory figure of a sweep's fixed-goal load evaluations")
-    p.add_argument("sweep_dir")
-    p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/robustness.png)")
-    p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
-    p.set_defaults(func=_robustness)

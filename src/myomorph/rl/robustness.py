@@ -2,9 +2,9 @@
 
 A policy reaches a fixed set of goals (drawn once from the training distribution) without a
 load and with each perturbation (a dynamic load at the hand, a chaotic load on a cable); the hand
-paths, joint angles, returns and final distances are saved per condition, and
-:func:`plot_trajectories` draws the paper-style figure: hand paths in the arm's plane with the
-goals marked and the unperturbed paths dashed, and the joint angles over time.
+paths, joint angles, returns and final distances are saved per condition (``robustness.npz``),
+which :mod:`myomorph.report.robustness` draws: hand paths in the arm's plane with the goals
+marked and the unperturbed paths dashed, and the joint angles over time.
 """
 
 from __future__ import annotations
@@ -98,46 +98,6 @@ def load(path: Path) -> list[Rollouts]:
             for i, name in enumerate(data["names"])]
 
 
-def plot_trajectories(by_label: dict[str, list[Rollouts]], out: Path, goals_shown: int = 3) -> Path:
-    """Hand paths and joint angles: one row per label (e.g. morphology), one column pair per load.
-
-    Args:
-        by_label: label -> the conditions of that policy (the first is the unperturbed one).
-        out: the PNG path.
-        goals_shown: how many goals to draw (the paper shows three).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    labels = list(by_label)
-    loads = [r.name for r in by_label[labels[0]][1:]] or ["none"]
-    fig, axes = plt.subplots(len(labels), 2 * len(loads), figsize=(5 * len(loads) * 2, 3.6 * len(labels)),
-                             squeeze=False, constrained_layout=True)
-    colours = plt.cm.tab10.colors
-    for row, label in enumerate(labels):
-        base, perturbed = by_label[label][0], by_label[label][1:] or [by_label[label][0]]
-        for col, cond in enumerate(perturbed):
-            ax_xy, ax_q = axes[row, 2 * col], axes[row, 2 * col + 1]
-            for g in range(min(goals_shown, len(cond.goals))):
-                c = colours[g % len(colours)]
-                ax_xy.plot(base.hand[g, :, 1], -base.hand[g, :, 0], ls="--", color=c, lw=0.8)
-                ax_xy.plot(cond.hand[g, :, 1], -cond.hand[g, :, 0], color=c, lw=1.2)
-                ax_xy.plot(cond.goals[g, 1], -cond.goals[g, 0], "o", mfc="none", color=c, ms=9)
-                t = np.arange(cond.joints.shape[1]) * cond.dt
-                for j, ls in zip(range(cond.joints.shape[2]), ("-", ":")):
-                    ax_q.plot(t, cond.joints[g, :, j], ls=ls, color=c, lw=1.0)
-                    ax_q.plot(t, base.joints[g, :, j], ls="--", color=c, lw=0.5, alpha=0.6)
-            ax_xy.set(title=f"{label}: hand paths, {cond.name} (dashed: no load)", xlabel="y [m]",
-                      ylabel="height -x [m]", aspect="equal")
-            ax_q.set(title=f"{label}: joints (solid shoulder, dotted elbow)", xlabel="time [s]", ylabel="angle [rad]")
-    fig.suptitle(f"Fixed-goal reaching under loads never seen in training ({goals_shown} goals shown)")
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
-
-
 def evaluate_run(train_dir: Path, loads: list[dict], n_goals: int = 10, goal_seed: int = 0,
                  steps: int | None = None) -> list[Rollouts]:
     """A trained run's policy on the fixed goals, without a load and with each of ``loads``."""
@@ -154,24 +114,3 @@ def summary(rollouts: list[Rollouts]) -> dict[str, dict[str, float]]:
     return {r.name: {"return_mean": float(r.returns.mean()), "final_distance_mean": float(r.final_distance.mean()),
                      "final_distance_max": float(r.final_distance.max()), "diverged": int(r.diverged.sum())}
             for r in rollouts}
-
-
-def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology") -> Path:
-    """The figure for a sweep of ``mpo`` runs with robustness evaluations: per value of ``by``
-    (a grid axis), the run with the best final test return, as the paper shows."""
-    import json
-
-    sweep_dir = Path(sweep_dir)
-    best: dict[str, tuple[float, Path]] = {}
-    for run in sorted(p for p in sweep_dir.iterdir() if (p / "robustness.npz").exists()):
-        record = json.loads((run / "config.json").read_text())
-        result = json.loads((run / "result.json").read_text())
-        label = str(record["cell"].get(by, record["config"].get("env_id")))
-        score = result.get("test_return_mean") or float("-inf")
-        if label not in best or score > best[label][0]:
-            best[label] = (score, run)
-    if not best:
-        raise FileNotFoundError(f"no run in {sweep_dir} has robustness.npz (set 'robustness' in the spec)")
-    out = Path(out) if out else sweep_dir / "report" / "robustness.png"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    return plot_trajectories({label: load(run / "robustness.npz") for label, (_, run) in best.items()}, out)

@@ -85,17 +85,32 @@ def record(morphology: str, duration: float = 2.0, t_step: float = 0.1, **env_kw
     return Response(morphology, command, time, angle, torque, t_step)
 
 
+def save(responses: list[Response], path: Path) -> Path:
+    """The responses into one ``.npz`` (keys ``<i>_<field>``, ``morphologies``, ``commands``)."""
+    arrays = {"morphologies": np.array([r.morphology for r in responses]),
+              "commands": np.array([r.command for r in responses]),
+              "t_step": np.array([r.t_step for r in responses])}
+    for i, r in enumerate(responses):
+        for key in ("time", "angle", "torque"):
+            arrays[f"{i}_{key}"] = getattr(r, key)
+    np.savez(path, **arrays)
+    return Path(path)
+
+
+def load(path: Path) -> list[Response]:
+    """What :func:`save` wrote."""
+    data = np.load(path)
+    return [Response(str(m), str(c), data[f"{i}_time"], data[f"{i}_angle"], data[f"{i}_torque"], float(data["t_step"][i]))
+            for i, (m, c) in enumerate(zip(data["morphologies"], data["commands"]))]
+
+
 def run(out_dir: Path, morphologies=MORPHOLOGIES, duration: float = 2.0, progress=None) -> tuple[Path, Path, list[dict]]:
-    """Record every morphology, write ``step_response.png`` and ``step_response.md``.
+    """Record every morphology, write ``step_response.npz`` (the responses, which
+    :func:`myomorph.report.step_response.plot` draws) and ``step_response.md`` (the table).
 
     Returns:
-        The figure path, the table path and the summary rows.
+        The data path, the table path and the summary rows.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     responses = []
@@ -103,28 +118,11 @@ def run(out_dir: Path, morphologies=MORPHOLOGIES, duration: float = 2.0, progres
         responses.append(record(morph, duration))
         if progress:
             progress(i + 1, len(morphologies), morph)
-    colours = {"muscle": "tab:red", "torque": "tab:blue", "pd": "hotpink",
-               "lowpass-slow": "purple", "lowpass-fast": "tab:green"}
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4), constrained_layout=True)
-    for r in responses:
-        c = colours.get(r.morphology)
-        axes[0].plot(r.time, r.torque[:, 1], color=c, label=f"{r.morphology} ({r.command})")
-        axes[1].plot(r.time, r.angle[:, 1], color=c)
-        axes[2].plot(r.time, r.angle[:, 0], color=c)
-    axes[0].set(title="elbow torque", xlabel="time [s]", ylabel="torque [N m]")
-    axes[1].set(title="elbow angle", xlabel="time [s]", ylabel="angle [rad]")
-    axes[2].set(title="shoulder angle", xlabel="time [s]", ylabel="angle [rad]")
-    axes[0].legend(fontsize=7)
-    for ax in axes:
-        ax.axvline(responses[0].t_step, color="grey", lw=0.5, ls="--")
-    fig.suptitle("ArmMuJoCo: response to a step command on the elbow (one run each, deterministic)")
-    png = out_dir / "step_response.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
+    data = save(responses, out_dir / "step_response.npz")
     rows = [r.summary() for r in responses]
     md = out_dir / "step_response.md"
     md.write_text(format_table(rows) + "\n")
-    return png, md, rows
+    return data, md, rows
 
 
 def format_table(rows: list[dict]) -> str:

@@ -15,15 +15,16 @@ import numpy as np
 
 from myomorph.envs import make_env
 from myomorph.optim import cmaes
-from myomorph.optim.problem import ControlProblem
+from myomorph.optim.config import OCConfig
+from myomorph.optim.problem import ControlProblem, episode_duration
 
 
-def peak_torques(task: str, generations: int = 40, seeds: tuple[int, ...] = (1, 2, 3), c: float = 0.3,
+def peak_torques(task: str, generations: int = 40, seeds: tuple[int, ...] = (1, 2, 3), c: float = OCConfig.c,
                  workers: int | None = None) -> np.ndarray:
     """(seeds, joints) largest |joint torque| of the muscle arm's best solution per seed."""
     peaks = []
     for seed in seeds:
-        problem = ControlProblem({"task": task, "morphology": "muscle"}, duration=_duration(task), c=c, workers=workers)
+        problem = ControlProblem({"task": task, "morphology": "muscle"}, duration=episode_duration({"task": task, "morphology": "torque"}), c=c, workers=workers)
         state = cmaes.optimize(problem, generations=generations, seed=seed)
         controls = problem.param.controls(state.best_x)[0]
         problem.close()
@@ -37,12 +38,6 @@ def peak_torques(task: str, generations: int = 40, seeds: tuple[int, ...] = (1, 
             peak = np.maximum(peak, np.abs(info["actuator"]["joint_torque"]))
         peaks.append(peak)
     return np.array(peaks)
-
-
-def _duration(task: str) -> float:
-    from myomorph.envs import TASKS
-
-    return TASKS[task].max_episode_steps * make_env(task, "torque").dt
 
 
 def main() -> None:

@@ -1,0 +1,34 @@
+"""``myomorph mpc-curves`` and ``myomorph robustness``: figures of finished sweeps (read only)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def _mpc_curves(args) -> int:
+    from myomorph.report.mpc import plot_sweep
+
+    print(f"figure: {plot_sweep(args.sweep_dir, args.out, args.by)}")
+    return 0
+
+
+def _robustness(args) -> int:
+    from myomorph.report.robustness import plot_sweep  # imports torch (through myomorph.rl)
+
+    print(f"figure: {plot_sweep(Path(args.sweep_dir), args.out, by=args.by)}")
+    return 0
+
+
+def add_cli(subparsers) -> None:
+    """Add ``mpc-curves`` and ``robustness`` to the main CLI."""
+    p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
+    p.add_argument("sweep_dir")
+    p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/mpc_cost_over_time.png)")
+    p.add_argument("--by", default="morphology", help="grid axis drawn as lines")
+    p.set_defaults(func=_mpc_curves)
+
+    p = subparsers.add_parser("robustness", help="trajectory figure of a sweep's fixed-goal load evaluations")
+    p.add_argument("sweep_dir")
+    p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/robustness.png)")
+    p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
+    p.set_defaults(func=_robustness)
