@@ -59,6 +59,45 @@ def _join(prefix: Trajectories, predicted: Trajectories) -> Trajectories:
     )
 
 
+def _solve_window(predictor, cost: CostFunction, prefix: Trajectories, initial: dict, base: np.ndarray,
+                  per_knot: int, low: np.ndarray, high: np.ndarray, maxeval: int | None,
+                  divergence_penalty: float) -> tuple[np.ndarray, float, int]:
+    """One receding-horizon solve: BOBYQA over corrections of the plan ``base`` (h, n_act) on
+    knots every ``per_knot`` control steps, predicted from the plant state ``initial``.
+
+    Returns the improved window (the plan kept where BOBYQA gives up), the solve's optimum
+    (NaN then) and the evaluations it used.
+    """
+    h, n_act = base.shape
+    n_knots = -(-h // per_knot)
+    n = n_knots * n_act
+    evaluations = 0
+
+    def controls_of(delta: np.ndarray) -> np.ndarray:
+        d = np.repeat(delta.reshape(n_knots, n_act), per_knot, axis=0)[:h]
+        return np.clip(base + d * (high - low), low, high)
+
+    def objective(delta, grad):
+        nonlocal evaluations
+        evaluations += 1
+        pred = predictor.simulate(controls_of(np.clip(delta, -1, 1))[None], initial)
+        value = float(np.asarray(cost(_join(prefix, pred))[0])[0])
+        return divergence_penalty if pred.diverged[0] or not np.isfinite(value) else value
+
+    opt = nlopt.opt(nlopt.LN_BOBYQA, n)
+    opt.set_lower_bounds(-np.ones(n))
+    opt.set_upper_bounds(np.ones(n))
+    opt.set_initial_step(0.05)
+    opt.set_maxeval(maxeval or 2 * n + 1 + 20)
+    opt.set_min_objective(objective)
+    try:
+        best = np.clip(opt.optimize(np.zeros(n)), -1, 1)
+        optimum = float(opt.last_optimum_value())
+    except (nlopt.RoundoffLimited, RuntimeError):  # keep the plan when BOBYQA gives up
+        best, optimum = np.zeros(n), float("nan")
+    return controls_of(best), optimum, evaluations
+
+
 def closed_loop(
     env_args: dict,
     plan: np.ndarray,
@@ -95,7 +134,7 @@ def closed_loop(
     predictor = EnvLoop(model_env, seed) if model_env.morphology.python_step else NativeBatch(model_env, seed, nthread=1)
     low, high = model_env.action_space.low, model_env.action_space.high
     plan = np.clip(np.array(plan, dtype=float), low, high)
-    steps, n_act = plan.shape
+    steps = plan.shape[0]
     control_dt = model_env.dt
     horizon = max(1, int(round(t_pred / control_dt)))
     per_knot = max(1, int(round(knot / control_dt)))
@@ -107,37 +146,14 @@ def closed_loop(
     applied = np.zeros_like(plan)
     for k in range(steps):
         h = min(horizon, steps - k)
-        n_knots = -(-h // per_knot)
-        n = n_knots * n_act
-        base = plan[k:k + h]
         prefix = Trajectories(np.array(qpos)[None], np.array(qvel)[None], np.array(sens)[None],
                               np.array([diverged]), control_dt)
-        initial = plant.get_sim_state()
-
-        def controls_of(delta: np.ndarray) -> np.ndarray:
-            d = np.repeat(delta.reshape(n_knots, n_act), per_knot, axis=0)[:h]
-            return np.clip(base + d * (high - low), low, high)
-
-        def objective(delta, grad):
-            nonlocal evaluations
-            evaluations += 1
-            pred = predictor.simulate(controls_of(np.clip(delta, -1, 1))[None], initial)
-            value = float(np.asarray(cost(_join(prefix, pred))[0])[0])
-            return divergence_penalty if pred.diverged[0] or not np.isfinite(value) else value
-
-        opt = nlopt.opt(nlopt.LN_BOBYQA, n)
-        opt.set_lower_bounds(-np.ones(n))
-        opt.set_upper_bounds(np.ones(n))
-        opt.set_initial_step(0.05)
-        opt.set_maxeval(maxeval or 2 * n + 1 + 20)
-        opt.set_min_objective(objective)
-        try:
-            best = np.clip(opt.optimize(np.zeros(n)), -1, 1)
-            solve_costs.append(float(opt.last_optimum_value()))
-        except (nlopt.RoundoffLimited, RuntimeError):  # keep the plan when BOBYQA gives up
-            best = np.zeros(n)
-            solve_costs.append(float("nan"))
-        plan[k:k + h] = controls_of(best)
+        window, solve_cost, used = _solve_window(
+            predictor, cost, prefix, plant.get_sim_state(), plan[k:k + h], per_knot, low, high, maxeval,
+            divergence_penalty)
+        evaluations += used
+        solve_costs.append(solve_cost)
+        plan[k:k + h] = window
         applied[k] = plan[k]
         info = plant.step(applied[k])[4]
         diverged = diverged or info["diverged"]
