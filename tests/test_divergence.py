@@ -5,7 +5,7 @@ import pytest
 
 from myomorph.envs import make_env
 from myomorph.health import JOINT_MARGIN, MAX_VELOCITY, StateBounds
-from myomorph.optim import make_simulator
+from myomorph.envs.batch import make_simulator
 
 
 def test_a_huge_torque_is_flagged_on_its_first_step():

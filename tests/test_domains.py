@@ -55,7 +55,7 @@ def test_per_step_rewards_sum_to_the_batched_episode_cost(family):
     import numpy as np
 
     from myomorph.envs import make_env
-    from myomorph.optim import make_simulator
+    from myomorph.envs.batch import make_simulator
 
     args = {"task": family, "morphology": "torque", "task_kwargs": {"qvel_noise": 0.0}}
     env = make_env(**args)

@@ -29,8 +29,8 @@ import numpy as np
 
 from myomorph.checks import number, numbers
 from myomorph.models.base import BodyModel
-from myomorph.morphologies.base import ObsTerm
 from myomorph.tasks.base import StepResult, Task
+from myomorph.terms import ObsTerm
 
 
 class Reaching(Task):
