@@ -105,8 +105,9 @@ class MorphologyEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
         joints = [self.model.joint(j) for j in body.joints]
-        self._joint_views = [self.data.qpos[fast_index([j.qposadr[0] for j in joints])],
-                             self.data.qvel[fast_index([j.dofadr[0] for j in joints])]]
+        # slices give live views; index arrays (joints not contiguous in qpos, e.g. the Biped's
+        # knee slides between its hinges) would copy, so those are applied at every observation
+        self._joint_index = (fast_index([j.qposadr[0] for j in joints]), fast_index([j.dofadr[0] for j in joints]))
         nj = len(joints)
         terms = [ObsTerm("joint_position", nj), ObsTerm("joint_velocity", nj)]
         terms += morphology.obs_terms() + task.obs_terms()
@@ -210,7 +211,7 @@ class MorphologyEnv(gym.Env):
     def _observe(self) -> np.ndarray:
         data = self.data
         obs = np.concatenate([
-            *self._joint_views,
+            data.qpos[self._joint_index[0]], data.qvel[self._joint_index[1]],
             *self.morphology.observe(self.model, data),
             *self.task.observe(self.model, data),
         ])
