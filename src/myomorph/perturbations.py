@@ -6,7 +6,9 @@ an existing env with the :class:`Perturbed` wrapper, so the same task and morpho
 and without it:
 
 * :class:`AddedMass` / :func:`dynamic_load`: extra mass fixed to a body (the hand, the forearm);
-* :class:`ChaoticLoad`: a ball swinging on a cable from the hand.
+* :class:`ChaoticLoad`: a ball swinging on a cable from the hand;
+* :class:`RandomForces`: random generalised forces on chosen joints at random control steps
+  (driven by :class:`Perturbed` while stepping, not a model edit).
 """
 
 from __future__ import annotations
@@ -171,7 +173,9 @@ class Perturbed(gym.Wrapper):
 
     The wrapped env is rebuilt from its own constructor arguments with the perturbations added
     (a model edit needs a recompile), so ``Perturbed(gym.make(id), ChaoticLoad(mass=1.0))`` is
-    the same task, morphology and settings, loaded.
+    the same task, morphology and settings, loaded. Perturbations that act while stepping
+    (:class:`RandomForces`) are driven by this wrapper around every step; their drivers are in
+    ``self.drivers`` and take a child of the env's random stream at every seeded reset.
     """
 
     def __init__(self, env: gym.Env, *perturbations) -> None:
@@ -180,10 +184,156 @@ class Perturbed(gym.Wrapper):
         inner = env.unwrapped
         if not isinstance(inner, MorphologyEnv):
             raise TypeError(f"Perturbed wraps myomorph envs, got {type(inner).__name__}")
+        runtime = tuple(p for p in perturbations if hasattr(p, "driver"))
+        edits = tuple(p for p in perturbations if not hasattr(p, "driver"))
         args = dict(inner._init_args)
-        args["perturbations"] = tuple(args.get("perturbations", ())) + tuple(perturbations)
+        args["perturbations"] = tuple(args.get("perturbations", ())) + edits
         rebuilt = MorphologyEnv(**args)
         if env.spec is not None and env.spec.max_episode_steps:
             rebuilt = gym.wrappers.TimeLimit(rebuilt, env.spec.max_episode_steps)
         super().__init__(rebuilt)
         self.perturbations = tuple(perturbations)
+        self.drivers = [p.driver(rebuilt.unwrapped.model, tuple(rebuilt.unwrapped.body.joints)) for p in runtime]
+        self._seeded = False
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        out = self.env.reset(seed=seed, options=options)
+        if seed is not None or not self._seeded:
+            for driver in self.drivers:
+                driver.seed(self.env.unwrapped.np_random)
+            self._seeded = True
+        return out
+
+    def step(self, action):
+        if not self.drivers:
+            return self.env.step(action)
+        data = self.env.unwrapped.data
+        for driver in self.drivers:
+            driver.before_step(data)
+        try:
+            return self.env.step(action)
+        finally:
+            for driver in reversed(self.drivers):
+                driver.after_step(data)
+
+
+_DOFS_OF = {
+    int(mujoco.mjtJoint.mjJNT_FREE): 6, int(mujoco.mjtJoint.mjJNT_BALL): 3,
+    int(mujoco.mjtJoint.mjJNT_SLIDE): 1, int(mujoco.mjtJoint.mjJNT_HINGE): 1,
+}
+
+
+@dataclass(frozen=True)
+class RandomForces:
+    """Random pushes (paper Fig. 10): at each control step, with probability ``p``, a generalised
+    force drawn from N(0, sigma^2) on every chosen degree of freedom, for that control step only.
+
+    The force goes through ``data.qfrc_applied`` for all physics steps of the control step and is
+    removed afterwards (N m on hinges, N on slides). One Bernoulli draw per control step decides
+    whether all chosen dofs are pushed (each with its own normal draw). The random stream is a
+    child of the env's own generator (``np_random.spawn``), taken at every seeded reset, so a
+    seeded run is reproducible and the env's own draws (initial states) are unchanged.
+
+    It acts during stepping, so it is used through the wrapper:
+    ``Perturbed(gym.make(id), RandomForces(p=0.05, sigma=100.0, joints=("hip", "knee", "ankle")))``.
+
+    Args:
+        p: probability of a push per control step, in [0, 1].
+        sigma: standard deviation of each force component (>= 0).
+        joints: joint names (any joint of the model) or prefixes of controlled joints (``"hip"``
+            matches ``hip_r`` and ``hip_l``, ``"knee"`` the knee hinges but not the Biped's knee
+            slides); None means the body's controlled joints.
+        root: also push the root body's own joints (a planar or free root), e.g. the Biped's
+            pelvis translations and tilt (paper Suppl. D).
+    """
+
+    p: float = 0.05
+    sigma: float = 100.0
+    joints: tuple[str, ...] | None = None
+    root: bool = False
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.p <= 1.0:
+            raise ValueError(f"RandomForces: p must be a probability in [0, 1], got {self.p!r}")
+        if not (np.isfinite(self.sigma) and self.sigma >= 0):
+            raise ValueError(f"RandomForces: sigma must be finite and >= 0, got {self.sigma!r}")
+        if self.joints is not None:
+            if isinstance(self.joints, str) or not all(isinstance(j, str) for j in self.joints):
+                raise ValueError(f"RandomForces: joints must be a tuple of joint names, got {self.joints!r}")
+            object.__setattr__(self, "joints", tuple(self.joints))
+
+    def apply(self, spec: mujoco.MjSpec) -> None:
+        raise ValueError(
+            "RandomForces acts during stepping, not on the model: wrap the env instead, "
+            "Perturbed(env, RandomForces(...))"
+        )
+
+    def dofs(self, model: mujoco.MjModel, controlled: tuple[str, ...]) -> np.ndarray:
+        """The dof indices this perturbation pushes in ``model`` (controlled: the body's joints)."""
+        names = [model.joint(j).name for j in range(model.njnt)]
+        chosen: list[int] = []
+        for key in (self.joints if self.joints is not None else controlled):
+            hits = [j for j, n in enumerate(names) if n == key] or [
+                j for j, n in enumerate(names) if n in controlled and n.startswith(key)]
+            if not hits:
+                raise ValueError(f"RandomForces: the model has no joint {key!r} and no controlled joint starting with it")
+            chosen += [j for j in hits if j not in chosen]
+        if self.root:
+            if not controlled:
+                raise ValueError("RandomForces: root=True needs a body with controlled joints")
+            body = model.jnt_bodyid[model.joint(controlled[0]).id]
+            while model.body_parentid[body] != 0:
+                body = model.body_parentid[body]
+            roots = [j for j in range(model.njnt) if model.jnt_bodyid[j] == body and names[j] not in controlled]
+            if not roots:
+                raise ValueError(f"RandomForces: root=True, but the root body {model.body(body).name!r} "
+                                 "has no uncontrolled joints (it is fixed to the world)")
+            chosen += [j for j in roots if j not in chosen]
+        out = []
+        for j in chosen:
+            start = model.jnt_dofadr[j]
+            out += range(start, start + _DOFS_OF[int(model.jnt_type[j])])
+        return np.array(out, dtype=int)
+
+    def driver(self, model: mujoco.MjModel, controlled: tuple[str, ...]) -> "RandomForceDriver":
+        """The per-env state that applies the pushes (one per env; see :class:`RandomForceDriver`)."""
+        return RandomForceDriver(self, self.dofs(model, controlled))
+
+
+class RandomForceDriver:
+    """Applies a :class:`RandomForces` to one env: ``seed``, then ``before_step`` / ``after_step``
+    around every control step.
+
+    Attributes:
+        dofs: the pushed dof indices.
+        force: the force applied on the last control step (zeros when there was no push).
+        pushes: number of control steps with a push since the last seed.
+        steps: number of control steps since the last seed.
+    """
+
+    def __init__(self, forces: RandomForces, dofs: np.ndarray) -> None:
+        self.forces, self.dofs = forces, dofs
+        self.rng = np.random.default_rng()
+        self.force = np.zeros(dofs.size)
+        self.pushes = self.steps = 0
+        self._saved = np.zeros(dofs.size)
+
+    def seed(self, parent: np.random.Generator) -> None:
+        """Take a fresh child stream of ``parent`` (the env's generator; its state is untouched)."""
+        self.rng = parent.spawn(1)[0]
+        self.pushes = self.steps = 0
+
+    def before_step(self, data: mujoco.MjData) -> None:
+        """Draw this control step's push and add it to ``qfrc_applied``."""
+        self.steps += 1
+        if self.rng.random() < self.forces.p:
+            self.force = self.rng.normal(0.0, self.forces.sigma, size=self.dofs.size)
+            self.pushes += 1
+        else:
+            self.force = np.zeros(self.dofs.size)
+        self._saved = data.qfrc_applied[self.dofs].copy()
+        data.qfrc_applied[self.dofs] = self._saved + self.force
+
+    def after_step(self, data: mujoco.MjData) -> None:
+        """Remove the push (restore ``qfrc_applied`` as it was before the step)."""
+        data.qfrc_applied[self.dofs] = self._saved
