@@ -9,7 +9,7 @@ import pytest
 from myomorph.envs.base import MorphologyEnv
 from myomorph.models import biped
 from myomorph.models.biped import RANGES, STANDING_PELVIS_HEIGHT
-from myomorph.tasks import Hopping
+from myomorph.tasks.hopping import Hopping
 from myomorph.tasks.hopping import _lowest_point
 
 G = 9.81

@@ -94,7 +94,7 @@ def test_added_mass_on_an_explicit_inertial_matches_mujocos_own_composition():
 # --- random forces ---------------------------------------------------------------------------
 from myomorph.models import biped  # noqa: E402
 from myomorph.perturbations import RandomForces  # noqa: E402
-from myomorph.tasks import Hopping  # noqa: E402
+from myomorph.tasks.hopping import Hopping  # noqa: E402
 
 
 def _biped(task=None):
@@ -123,7 +123,8 @@ def test_random_forces_choose_dofs_by_name_prefix_and_root():
     assert "knee_tx_r" not in [model.joint(j).name for j in range(model.njnt)
                                if model.jnt_dofadr[j] in dofs]
     root = RandomForces(joints=("hip_r",), root=True).dofs(model, env.body.joints)
-    assert sorted(root) == sorted([model.joint(j).dofadr[0] for j in ("hip_r", "pelvis_ty", "pelvis_tx", "pelvis_tilt")])
+    names = ("hip_r", "pelvis_ty", "pelvis_tx", "pelvis_tilt")
+    assert sorted(root) == sorted([model.joint(j).dofadr[0] for j in names])
     assert len(RandomForces().dofs(model, env.body.joints)) == 7  # default: the controlled joints
 
 

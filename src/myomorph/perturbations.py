@@ -276,7 +276,8 @@ class RandomForces:
             hits = [j for j, n in enumerate(names) if n == key] or [
                 j for j, n in enumerate(names) if n in controlled and n.startswith(key)]
             if not hits:
-                raise ValueError(f"RandomForces: the model has no joint {key!r} and no controlled joint starting with it")
+                raise ValueError(f"RandomForces: the model has no joint {key!r} "
+                                 "and no controlled joint starting with it")
             chosen += [j for j in hits if j not in chosen]
         if self.root:
             if not controlled:

@@ -103,7 +103,8 @@ class Hopping(Task):
     """Hop as high and as often as possible without falling (the Biped's RL task).
 
     Args:
-        start: ``"standing"`` (on the ground, default) or ``"free_fall"`` (released code).
+        start: ``"standing"`` (on the ground, default) or ``"free_fall"`` (released code); kept as
+            ``start_mode`` (``Task.start`` is a hook).
         noise: the joint draw's fraction of each range (0.3).
         noise_joints: prefixes of the controlled joints that are drawn (hips, knees, ankles).
         symmetric: the left joints (``*_l``) copy the right ones' draw (``*_r``).
@@ -161,7 +162,7 @@ class Hopping(Task):
             raise ValueError(f"hopping: torso_limits must bracket 0 (upright), got {torso_limits!r}")
         if not (isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1):
             raise ValueError(f"hopping: max_episode_steps must be a positive integer, got {max_episode_steps!r}")
-        self.start, self.noise, self.noise_joints = start, float(noise), tuple(noise_joints)
+        self.start_mode, self.noise, self.noise_joints = start, float(noise), tuple(noise_joints)
         self.symmetric, self.settle_steps = bool(symmetric), int(settle_steps)
         self.free_fall_height, self.velocity, self.v_clip = float(free_fall_height), velocity, float(v_clip)
         self.alive_bonus, self.lambda_effort, self.lambda_joint = alive_bonus, lambda_effort, lambda_joint
@@ -222,7 +223,7 @@ class Hopping(Task):
         data.qvel[:] = 0.0
         zadr = model.jnt_qposadr[self._root_z]
         mujoco.mj_kinematics(model, data)
-        if self.start == "standing":
+        if self.start_mode == "standing":
             data.qpos[zadr] -= _lowest_point(model, data, self._body_geoms)
         else:
             data.qpos[zadr] = self.free_fall_height - model.body_pos[self._root, 2]
