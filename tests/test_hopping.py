@@ -212,3 +212,16 @@ def test_torso_angle_is_the_forward_pitch_of_the_torso_frame():
 def test_bad_arguments_are_named(kwargs, word):
     with pytest.raises(ValueError, match=word):
         Hopping(**kwargs)
+
+
+def test_render_uses_the_tracking_camera():
+    env = MorphologyEnv(biped(), "torque", Hopping(), morphology_kwargs={"tau_max": 600.0}, render_mode="rgb_array")
+    env.reset(seed=0)
+    assert env._camera_names() == ["track"]
+    try:
+        frame = env.render()
+    except Exception as error:  # no OpenGL here (set MUJOCO_GL=egl or osmesa)
+        pytest.skip(f"no rendering: {error}")
+    finally:
+        env.close()
+    assert frame.shape == (480, 640, 3) and frame.std() > 0

@@ -183,8 +183,13 @@ class MorphologyEnv(gym.Env):
             return None
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, 480, 640)
-        self._renderer.update_scene(self.data, camera="top" if self.model.ncam else -1)
+        # the body's "top" camera (the arms), else its first camera (the Biped's "track"), else free
+        camera = self.model.camera("top").id if "top" in self._camera_names() else (0 if self.model.ncam else -1)
+        self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
+
+    def _camera_names(self) -> list[str]:
+        return [self.model.camera(i).name for i in range(self.model.ncam)]
 
     def close(self):
         if self._renderer is not None:
