@@ -225,3 +225,31 @@ def test_render_uses_the_tracking_camera():
     finally:
         env.close()
     assert frame.shape == (480, 640, 3) and frame.std() > 0
+
+
+@pytest.mark.parametrize("start", ["standing", "free_fall"])
+def test_conformance_determinism_and_pickling(start):
+    import pickle
+
+    from gymnasium.utils.env_checker import check_env
+
+    env = make(start=start, velocity="difference")
+    check_env(env, skip_render_check=True)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, size=(40, 7))
+    runs = []
+    for _ in range(2):
+        obs, _ = env.reset(seed=5)
+        out = [obs]
+        for a in actions[:20]:
+            obs, reward, terminated, _, _ = env.step(a)
+            out.append(np.append(obs, reward))
+            if terminated:
+                break
+        runs.append(np.concatenate(out))
+    assert np.array_equal(runs[0], runs[1])
+    clone = pickle.loads(pickle.dumps(env))
+    for a in actions[20:25]:
+        o1, r1, *_ = env.step(a)
+        o2, r2, *_ = clone.step(a)
+        assert np.array_equal(o1, o2) and r1 == r2
