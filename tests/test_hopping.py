@@ -253,3 +253,12 @@ def test_conformance_determinism_and_pickling(start):
         o1, r1, *_ = env.step(a)
         o2, r2, *_ = clone.step(a)
         assert np.array_equal(o1, o2) and r1 == r2
+
+
+def test_hopping_needs_a_planar_root_and_the_termination_sites():
+    from myomorph.models import arm_mujoco
+
+    with pytest.raises(ValueError, match="skull"):
+        MorphologyEnv(arm_mujoco(), "torque", Hopping())
+    with pytest.raises(ValueError, match="planar root"):
+        MorphologyEnv(biped(), "torque", Hopping(root_body="torso"), morphology_kwargs={"tau_max": 600.0})

@@ -186,8 +186,12 @@ class Hopping(Task):
         root_joints = [j for j in range(model.njnt) if model.jnt_bodyid[j] == self._root]
         kinds = {int(model.jnt_type[j]): j for j in root_joints}
         slides = [j for j in root_joints if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
-        self._root_z = next(j for j in slides if abs(model.jnt_axis[j, 2]) > 0.5)
-        self._root_x = next(j for j in slides if abs(model.jnt_axis[j, 0]) > 0.5)
+        vertical = [j for j in slides if abs(model.jnt_axis[j, 2]) > 0.5]
+        forward = [j for j in slides if abs(model.jnt_axis[j, 0]) > 0.5]
+        if not vertical or not forward:
+            raise ValueError(f"hopping: the root body {self.root_body!r} needs a planar root "
+                             "(a vertical and a forward slide joint)")
+        self._root_z, self._root_x = vertical[0], forward[0]
         self._root_hinge = kinds.get(int(mujoco.mjtJoint.mjJNT_HINGE))
         joints = [model.joint(name) for name in body.joints]
         self._qadr = np.array([j.qposadr[0] for j in joints])
