@@ -3,5 +3,6 @@
 from myomorph.models.base import BodyModel
 from myomorph.models.arm import arm_mujoco
 from myomorph.models.arm_hill import arm_hill
+from myomorph.models.full_body import full_body
 
-__all__ = ["BodyModel", "arm_hill", "arm_mujoco"]
+__all__ = ["BodyModel", "arm_hill", "arm_mujoco", "full_body"]
