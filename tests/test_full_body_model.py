@@ -289,3 +289,74 @@ def test_only_the_body_and_the_floor_collide(model):
                         (model.geom_contype[h] & model.geom_conaffinity[g]) for h in range(model.ngeom)
                         if h not in (g, floor))
         assert not hits_body, model.geom(g).name
+
+
+class _Stand:
+    """A do-nothing task that starts from the standing keyframe (a Task subclass, built lazily)."""
+
+    @staticmethod
+    def make():
+        from myomorph.tasks.base import StepResult, Task
+
+        class Stand(Task):
+            name = "stand"
+            max_episode_steps = 100
+
+            def bind(self, model, body):
+                pass
+
+            def reset(self, model, data, rng):
+                fb.stand_pose(model, data)
+
+            def obs_terms(self):
+                return []
+
+            def observe(self, model, data):
+                return []
+
+            def evaluate(self, model, data, control):
+                return StepResult(0.0, {})
+
+        return Stand()
+
+
+@pytest.fixture(scope="module")
+def hill_env():
+    from myomorph.envs.base import MorphologyEnv
+    from myomorph.morphologies.hill import HillMuscle
+
+    env = MorphologyEnv(full_body(), HillMuscle(params=fb.hill_params()), _Stand.make())
+    yield env
+    env.close()
+
+
+def test_hill_muscles_on_the_full_body_relaxed_torques_are_small(hill_env):
+    """The existing HillMuscle runs on this body unchanged; at rest its passive torques are small."""
+    env = hill_env
+    assert env.morphology.muscle_names == fb.TENDONS and env.action_space.shape == (20,)
+    _, info = env.reset(seed=0)
+    act = info["actuator"]
+    tau = act["joint_torque"]
+    assert np.all(np.isfinite(tau)) and np.abs(tau).max() < 10.0  # N m; measured max 5.3 (hip, HFL's PEE)
+    assert np.all(act["force"] >= 0) and act["force"].max() < 100.0  # N, of F_max 800..6000
+    table = {row["muscle"]: row for row in env.morphology.parameter_table()}
+    for t in fb.TENDONS:  # fibre length at standing (inextensible tendon), in l_opt
+        assert 0.45 < table[t]["rest_fibre"] < 1.1, (t, table[t]["rest_fibre"])
+    for _ in range(5):
+        _, _, terminated, _, info = env.step(np.full(20, 0.01))
+        assert not terminated and np.all(np.isfinite(info["actuator"]["force"]))
+
+
+def test_hill_batch_equals_the_env_loop_on_the_full_body(hill_env):
+    from myomorph.morphologies.hill_batch import HillBatch
+
+    env = hill_env
+    controls = np.random.default_rng(3).uniform(0.0, 0.5, size=(2, 8, 20))
+    traj = HillBatch(env, seed=0).simulate(controls)
+    env.reset(seed=0)
+    qpos = [env.data.qpos.copy()]
+    for k in range(controls.shape[1]):
+        env.step(controls[1, k])
+        qpos.append(env.data.qpos.copy())
+    np.testing.assert_array_equal(traj.qpos[1], np.array(qpos))
+    assert not traj.diverged.any()

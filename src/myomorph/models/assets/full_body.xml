@@ -116,7 +116,7 @@
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" rgba="0.85 0.85 0.85 1"/>
     <body name="pelvis" pos="0 0 0.945963">
       <freejoint name="root"/>
-      <camera name="track" mode="trackcom" pos="0.4 -2.8 0.3" xyaxes="1 0 0 0 0.1 1"/>
+      <camera name="track" mode="trackcom" pos="0 -3 0.1" xyaxes="1 0 0 0 0 1"/>
       <inertial pos="-0.0707 0 0" mass="11.777" diaginertia="0.1028 0.0579 0.0871"/>
       <geom name="pelvis" type="ellipsoid" pos="-0.07 0 0" size="0.1 0.14 0.07"/>
       <site name="pelvis" pos="0 0 0" group="2"/>
