@@ -31,6 +31,7 @@ CALCN_POS = (-0.04877, 0.00792, -0.04195)
 TOES_POS = (0.1788, 0.00108, -0.002)
 BACK = (-0.1007, 0.0, 0.0815)
 SOLE_BELOW_CALCN = 0.0122  # the sole lies this far below the calcaneus origin (pelvis 0.946 m above it)
+STAND_PENETRATION = 0.0014  # m, the feet's static penetration into the soft floor under the body weight
 
 # --- head and arms split off the OpenSim torso (de Leva 1996, J Biomech 29:1223, male, fractions
 # of body mass; segment lengths of his 1.741 m subject scaled to the model's 1.68 m stature)
@@ -276,7 +277,7 @@ def main() -> None:
   </visual>
   <default>
     <joint type="hinge" axis="0 -1 0" limited="true" solreflimit="0.02 1" damping="0"/>
-    <geom contype="1" conaffinity="0" condim="3" friction="1 0.005 0.0001" density="0" rgba="0.8 0.6 0.4 1"/>
+    <geom contype="1" conaffinity="0" condim="3" friction="1 0.005 0.0001" solimp="0.01 0.95 0.002" density="0" rgba="0.8 0.6 0.4 1"/>
     <site size="0.006" rgba="0.7 0.2 0.2 1" group="4"/>
     <tendon width="0.005" rgba="0.7 0.2 0.2 1"/>
     <default class="hip"><joint range="-0.35 1.57"/></default>
@@ -322,7 +323,7 @@ def main() -> None:
 {chr(10).join(tendons)}
   </tendon>
   <keyframe>
-    <key name="stand" qpos="{f(0, 0, z0, 1, 0, 0, 0)} {' '.join(['0'] * 14)}"/>
+    <key name="stand" qpos="{f(0, 0, z0 - STAND_PENETRATION, 1, 0, 0, 0)} {' '.join(['0'] * 14)}"/>
   </keyframe>
 </mujoco>
 """
@@ -380,7 +381,12 @@ HEADER = """<!-- FullBody: a 3D human for squatting and jumping (the paper's Ful
      Contact: only the body against the floor (body geoms contype 1 conaffinity 0, floor 1 1;
      no self-collision). Each foot has five contact spheres (r 0.02 m): two at the heel, two at
      the metatarsal heads, one under the toes; the sole lies 0.0122 m below the calcaneus origin.
-     Friction 1 (sliding), condim 3, MuJoCo's default contact softness.
+     Friction 1 (sliding), condim 3, solref 0.02 1 (MuJoCo's default), solimp 0.01 0.95 0.002:
+     the contact impedance rises from ~0 at first touch to 0.95 at 2 mm penetration, so contact
+     forces start continuously; with MuJoCo's default (0.9 at first touch) halving the 1 ms
+     step moved a 0.9 s stimulated Hill-muscle movement by 2.4e-3 rad, with this by 1e-4 rad
+     (without contacts 1.3e-4). Standing, the feet sink 1.4 mm into the floor: the keyframe
+     starts there.
 
      Tendons (20 spatial tendons for Hill-type MTUs; models/full_body.py has their parameters):
      per leg (suffix _r, _l) HFL (iliopsoas), GLU (glutei), HAM (hamstrings, hip + knee), RF
@@ -413,7 +419,7 @@ HEADER = """<!-- FullBody: a 3D human for squatting and jumping (the paper's Ful
 
      Sites "pelvis" (the pelvis origin, mid-ASIS) and "head" (the top of the head).
      Camera "track" follows the body's centre of mass from the side. Keyframe "stand": upright,
-     all hinges at 0, feet flat on the floor. -->"""
+     all hinges at 0, feet flat on the floor (1.4 mm deep, the static penetration). -->"""
 
 
 if __name__ == "__main__":

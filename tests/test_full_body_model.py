@@ -104,11 +104,11 @@ def test_standing_posture_feet_flat_and_com_over_the_support_polygon(model):
     spheres = _contact_spheres(model)
     assert len(spheres) == 10
     bottoms = [data.geom_xpos[g][2] - model.geom_size[g][0] for g in spheres]
-    np.testing.assert_allclose(bottoms, 0.0, atol=1e-9)  # every contact sphere touches the floor
+    np.testing.assert_allclose(bottoms, -0.0014, atol=1e-9)  # every contact sphere on the floor (1.4 mm deep)
     com = data.subtree_com[0]
     assert com[2] == pytest.approx(0.969, abs=0.005)  # REFERENCE.md section 4: standing COM 0.969 m
     assert data.site("head").xpos[2] == pytest.approx(1.68, abs=0.005)
-    assert data.site("pelvis").xpos[2] == pytest.approx(0.946, abs=0.001)
+    assert data.site("pelvis").xpos[2] == pytest.approx(0.946 - 0.0014, abs=0.001)
     xy = np.array([data.geom_xpos[g][:2] for g in spheres])
     # the support polygon is the convex hull of the contact points: the COM lies inside it
     assert _inside_convex_hull(xy, com[:2])
@@ -360,3 +360,51 @@ def test_hill_batch_equals_the_env_loop_on_the_full_body(hill_env):
         qpos.append(env.data.qpos.copy())
     np.testing.assert_array_equal(traj.qpos[1], np.array(qpos))
     assert not traj.diverged.any()
+
+
+def test_joint_limits_are_one_sided(model):
+    """Inside its range a controlled joint feels no limit force; beyond it, a restoring one."""
+    data = mujoco.MjData(model)
+    knee = model.joint("knee_r").id
+
+    def limit_force(q):
+        fb.stand_pose(model, data)
+        data.qpos[model.jnt_qposadr[knee]] = q
+        data.qpos[2] += 0.5  # off the floor: no contacts
+        mujoco.mj_forward(model, data)
+        rows = [i for i in range(data.nefc) if data.efc_type[i] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT
+                and data.efc_id[i] == knee]
+        return data.qfrc_constraint[model.jnt_dofadr[knee]], rows
+
+    for q in (-2.0, -1.0, -0.01):
+        tau, rows = limit_force(q)
+        assert rows == [] and tau == 0.0
+    tau, rows = limit_force(0.05)  # 0.05 rad past the extension limit
+    assert len(rows) == 1 and tau < -1.0  # pushes the knee back into flexion
+    tau2, _ = limit_force(-2.11 - 0.05)  # past the flexion limit
+    assert tau2 > 1.0
+
+
+def test_halving_the_physics_step_with_hill_muscles():
+    """ArmHill's criterion on this body: a 0.9 s triphasic stimulation (c = 0.3 s, legs
+    symmetric) from standing moves the joint angles by < 1e-3 rad when the 1 ms step is halved.
+    Measured 9.9e-5 rad (with MuJoCo's default contact solimp 0.9 0.95 0.001: 2.4e-3)."""
+    from myomorph.envs.base import MorphologyEnv
+    from myomorph.morphologies.hill import HillMuscle
+
+    phases = np.random.default_rng(1).uniform(0.0, 0.4, size=(3, 20))
+    phases[:, 8:16] = phases[:, :8]
+    stim = np.repeat(phases, 30, axis=0)
+    runs = []
+    for dt, skip in ((0.001, 10), (0.0005, 20)):
+        env = MorphologyEnv(full_body(), HillMuscle(params=fb.hill_params()), _Stand.make(), timestep=dt,
+                            frame_skip=skip)
+        env.reset(seed=0)
+        q = []
+        for u in stim:
+            _, _, terminated, _, _ = env.step(u)
+            assert not terminated
+            q.append(env.data.qpos[7:15].copy())
+        runs.append(np.array(q))
+    assert np.ptp(runs[0], axis=0).max() > 0.3  # it does move
+    assert np.abs(runs[0] - runs[1]).max() < 1e-3

@@ -48,7 +48,12 @@
      Contact: only the body against the floor (body geoms contype 1 conaffinity 0, floor 1 1;
      no self-collision). Each foot has five contact spheres (r 0.02 m): two at the heel, two at
      the metatarsal heads, one under the toes; the sole lies 0.0122 m below the calcaneus origin.
-     Friction 1 (sliding), condim 3, MuJoCo's default contact softness.
+     Friction 1 (sliding), condim 3, solref 0.02 1 (MuJoCo's default), solimp 0.01 0.95 0.002:
+     the contact impedance rises from ~0 at first touch to 0.95 at 2 mm penetration, so contact
+     forces start continuously; with MuJoCo's default (0.9 at first touch) halving the 1 ms
+     step moved a 0.9 s stimulated Hill-muscle movement by 2.4e-3 rad, with this by 1e-4 rad
+     (without contacts 1.3e-4). Standing, the feet sink 1.4 mm into the floor: the keyframe
+     starts there.
 
      Tendons (20 spatial tendons for Hill-type MTUs; models/full_body.py has their parameters):
      per leg (suffix _r, _l) HFL (iliopsoas), GLU (glutei), HAM (hamstrings, hip + knee), RF
@@ -81,7 +86,7 @@
 
      Sites "pelvis" (the pelvis origin, mid-ASIS) and "head" (the top of the head).
      Camera "track" follows the body's centre of mass from the side. Keyframe "stand": upright,
-     all hinges at 0, feet flat on the floor. -->
+     all hinges at 0, feet flat on the floor (1.4 mm deep, the static penetration). -->
 <mujoco model="full_body">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" gravity="0 0 -9.81" integrator="RK4"/>
@@ -91,7 +96,7 @@
   </visual>
   <default>
     <joint type="hinge" axis="0 -1 0" limited="true" solreflimit="0.02 1" damping="0"/>
-    <geom contype="1" conaffinity="0" condim="3" friction="1 0.005 0.0001" density="0" rgba="0.8 0.6 0.4 1"/>
+    <geom contype="1" conaffinity="0" condim="3" friction="1 0.005 0.0001" solimp="0.01 0.95 0.002" density="0" rgba="0.8 0.6 0.4 1"/>
     <site size="0.006" rgba="0.7 0.2 0.2 1" group="4"/>
     <tendon width="0.005" rgba="0.7 0.2 0.2 1"/>
     <default class="hip"><joint range="-0.35 1.57"/></default>
@@ -520,6 +525,6 @@
     </spatial>
   </tendon>
   <keyframe>
-    <key name="stand" qpos="0 0 0.945963 1 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0"/>
+    <key name="stand" qpos="0 0 0.944563 1 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0"/>
   </keyframe>
 </mujoco>
