@@ -15,15 +15,16 @@ OUT = Path(__file__).resolve().parents[1] / "src" / "myomorph" / "models" / "ass
 
 # --- OpenSim gait2392 / gait10dof18musc segments (REFERENCE.md section 4), OpenSim frame x fwd,
 # y up, z right -> MuJoCo x fwd, y left, z up: (x, y, z)_os -> (x, -z, y); diag inertia
-# (Ixx, Iyy, Izz)_os -> (Ixx, Izz, Iyy).
+# (Ixx, Iyy, Izz)_os -> (Ixx, Izz, Iyy). The values below are already in MuJoCo axes (toe COM
+# lateral offset dropped).
 BODY_MASS_OS = 75.1646  # kg, the segments below summed
-PELVIS = dict(mass=11.777, com=(-0.0707, 0.0, 0.0), inertia=(0.1028, 0.0579, 0.0871))
-FEMUR = dict(mass=9.3014, com=(0.0, 0.0, -0.17), inertia=(0.1339, 0.1412, 0.0351))
-TIBIA = dict(mass=3.7075, com=(0.0, 0.0, -0.1867), inertia=(0.0504, 0.0511, 0.0051))
-TALUS = dict(mass=0.1, com=(0.0, 0.0, 0.0), inertia=(0.001, 0.001, 0.001))
-CALCN = dict(mass=1.25, com=(0.1, 0.0, 0.03), inertia=(0.0014, 0.0041, 0.0039))
-TOES = dict(mass=0.2166, com=(0.0346, 0.0, 0.006), inertia=(0.0001, 0.0001, 0.0002))
-TORSO_OS = dict(mass=34.2366, com=(-0.03, 0.0, 0.32), inertia=(1.4745, 1.4314, 0.7555))
+PELVIS = {"mass": 11.777, "com": (-0.0707, 0.0, 0.0), "inertia": (0.1028, 0.0579, 0.0871)}
+FEMUR = {"mass": 9.3014, "com": (0.0, 0.0, -0.17), "inertia": (0.1339, 0.1412, 0.0351)}
+TIBIA = {"mass": 3.7075, "com": (0.0, 0.0, -0.1867), "inertia": (0.0504, 0.0511, 0.0051)}
+TALUS = {"mass": 0.1, "com": (0.0, 0.0, 0.0), "inertia": (0.001, 0.001, 0.001)}
+CALCN = {"mass": 1.25, "com": (0.1, 0.0, 0.03), "inertia": (0.0014, 0.0041, 0.0039)}
+TOES = {"mass": 0.2166, "com": (0.0346, 0.0, 0.006), "inertia": (0.0001, 0.0001, 0.0002)}
+TORSO_OS = {"mass": 34.2366, "com": (-0.03, 0.0, 0.32), "inertia": (1.4745, 1.4314, 0.7555)}
 HIP = (-0.0707, 0.0835, -0.0661)  # in the pelvis frame, y mirrored per side (right: -y)
 KNEE = (-0.00363925, 0.0, -0.395713)  # OpenSim knee translation at q = 0, fixed here
 ANKLE = (0.0, 0.0, -0.43)
@@ -36,10 +37,10 @@ STAND_PENETRATION = 0.0014  # m, the feet's static penetration into the soft flo
 # --- head and arms split off the OpenSim torso (de Leva 1996, J Biomech 29:1223, male, fractions
 # of body mass; segment lengths of his 1.741 m subject scaled to the model's 1.68 m stature)
 STATURE_SCALE = 1.68 / 1.741
-HEAD = dict(frac=0.0694, length=0.2429, r_gyr=(0.362, 0.376, 0.312))  # sag (x), trans (y), long (z)
-UPPER_ARM = dict(frac=0.0271, length=0.2817, com=0.5772, r_gyr=(0.285, 0.269, 0.158))
-FOREARM = dict(frac=0.0162, length=0.2689, com=0.4574, r_gyr=(0.276, 0.265, 0.121))
-HAND = dict(frac=0.0061, com_below_wrist=0.06, r_gyr_abs=(0.0521, 0.0426, 0.0333))
+HEAD = {"frac": 0.0694, "length": 0.2429, "r_gyr": (0.362, 0.376, 0.312)}  # sag (x), trans (y), long (z)
+UPPER_ARM = {"frac": 0.0271, "length": 0.2817, "com": 0.5772, "r_gyr": (0.285, 0.269, 0.158)}
+FOREARM = {"frac": 0.0162, "length": 0.2689, "com": 0.4574, "r_gyr": (0.276, 0.265, 0.121)}
+HAND = {"frac": 0.0061, "com_below_wrist": 0.06, "r_gyr_abs": (0.0521, 0.0426, 0.0333)}
 CERVICAL = (0.0, 0.0, 0.42)  # C7/T1 in the torso frame (lumbar joint), our choice
 HEAD_COM = (0.03, 0.0, 0.12)  # from the cervical joint
 HEAD_RADIUS, HEAD_CENTRE = 0.10, 0.13  # sphere: top at 0.946 + 0.0815 + 0.42 + 0.23 = 1.68 m
