@@ -266,7 +266,7 @@ def main() -> None:
 
     header = HEADER.format(
         m_head=m_head, m_trunk=m_trunk, m_ua=m_ua, m_fa=m_fa, m_h=m_h, l_ua=l_ua, l_fa=l_fa,
-        trunk_com=f(*trunk_com), trunk_I=f(*trunk_I), z0=z0,
+        trunk_com=f(*[round(c, 6) + 0.0 for c in trunk_com]), trunk_I=f(*trunk_I), z0=z0,
     )
     xml = f"""{header}
 <mujoco model="full_body">
@@ -360,8 +360,9 @@ HEADER = """<!-- FullBody: a 3D human for squatting and jumping (the paper's Ful
      Total mass 75.1646 kg (measured by tests/test_full_body_model.py).
 
      Joints: a free root at the pelvis (origin {z0:.4f} m above the floor when standing);
-     eight controlled hinges about the lateral axis (0 -1 0): hip_r, knee_r, ankle_r, hip_l,
-     knee_l, ankle_l, lumbar, cervical. Signs as OpenSim's: hip + = flexion, knee - = flexion,
+     eight controlled hinges about the lateral axis (0 -1 0), in qpos order hip_r, knee_r,
+     ankle_r, hip_l, knee_l, ankle_l, lumbar, cervical (action order, models/full_body.py:
+     ankle_r, knee_r, hip_r, ankle_l, knee_l, hip_l, lumbar, cervical). Signs as OpenSim's: hip + = flexion, knee - = flexion,
      ankle + = dorsiflexion, lumbar and cervical + = extension (backwards). The knee is a plain
      hinge at OpenSim's q = 0 knee position (-0.0036, 0, -0.3957) below the hip: the coupled
      knee translation of OpenSim (a few mm over the range) is left out. The feet (talus,
@@ -381,7 +382,8 @@ HEADER = """<!-- FullBody: a 3D human for squatting and jumping (the paper's Ful
 
      Contact: only the body against the floor (body geoms contype 1 conaffinity 0, floor 1 1;
      no self-collision). Each foot has five contact spheres (r 0.02 m): two at the heel, two at
-     the metatarsal heads, one under the toes; the sole lies 0.0122 m below the calcaneus origin.
+     the metatarsal heads, one under the toes (heel spheres 1 cm behind the calcaneus origin,
+     our choice); the sole lies 0.0122 m below the calcaneus origin.
      Friction 1 (sliding), condim 3, solref 0.02 1 (MuJoCo's default), solimp 0.01 0.95 0.002:
      the contact impedance rises from ~0 at first touch to 0.95 at 2 mm penetration, so contact
      forces start continuously; with MuJoCo's default (0.9 at first touch) halving the 1 ms

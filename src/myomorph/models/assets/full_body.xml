@@ -20,14 +20,15 @@
        * two arms (de Leva: upper arm 2.71 %, forearm 1.62 %, hand 0.61 % of body mass:
          2.0370, 1.2177, 0.4585 kg; upper arm 0.2718 m, forearm 0.2595 m),
          shoulders 0.35 m above the lumbar joint, 0.18 m lateral, 0.03 m behind it (ours);
-       * the trunk, 21.5939 kg, the rest, placed at -0.0444941 1.92801e-18 0.355291 (torso frame) so that the
+       * the trunk, 21.5939 kg, the rest, placed at -0.044494 0 0.355291 (torso frame) so that the
          head-arms-trunk centre of mass stays at OpenSim's (-0.03, 0, 0.32) with the arms
          hanging; its inertia is OpenSim's torso inertia scaled by the mass ratio: 0.930006 0.902821 0.476514.
      Total mass 75.1646 kg (measured by tests/test_full_body_model.py).
 
      Joints: a free root at the pelvis (origin 0.9460 m above the floor when standing);
-     eight controlled hinges about the lateral axis (0 -1 0): hip_r, knee_r, ankle_r, hip_l,
-     knee_l, ankle_l, lumbar, cervical. Signs as OpenSim's: hip + = flexion, knee - = flexion,
+     eight controlled hinges about the lateral axis (0 -1 0), in qpos order hip_r, knee_r,
+     ankle_r, hip_l, knee_l, ankle_l, lumbar, cervical (action order, models/full_body.py:
+     ankle_r, knee_r, hip_r, ankle_l, knee_l, hip_l, lumbar, cervical). Signs as OpenSim's: hip + = flexion, knee - = flexion,
      ankle + = dorsiflexion, lumbar and cervical + = extension (backwards). The knee is a plain
      hinge at OpenSim's q = 0 knee position (-0.0036, 0, -0.3957) below the hip: the coupled
      knee translation of OpenSim (a few mm over the range) is left out. The feet (talus,
@@ -47,7 +48,8 @@
 
      Contact: only the body against the floor (body geoms contype 1 conaffinity 0, floor 1 1;
      no self-collision). Each foot has five contact spheres (r 0.02 m): two at the heel, two at
-     the metatarsal heads, one under the toes; the sole lies 0.0122 m below the calcaneus origin.
+     the metatarsal heads, one under the toes (heel spheres 1 cm behind the calcaneus origin,
+     our choice); the sole lies 0.0122 m below the calcaneus origin.
      Friction 1 (sliding), condim 3, solref 0.02 1 (MuJoCo's default), solimp 0.01 0.95 0.002:
      the contact impedance rises from ~0 at first touch to 0.95 at 2 mm penetration, so contact
      forces start continuously; with MuJoCo's default (0.9 at first touch) halving the 1 ms
