@@ -1,7 +1,6 @@
 """Divergence is caught on the control step it happens, by one physical check (hardening, item 8)."""
 
 import numpy as np
-import pytest
 
 from myomorph.envs import make_env
 from myomorph.health import JOINT_MARGIN, MAX_VELOCITY, StateBounds

@@ -19,7 +19,8 @@ pd-gains       PD toward fixed targets, the gains are the action (OC)     [0, ma
 
 from __future__ import annotations
 
-from myomorph.morphologies.base import Morphology, ObsTerm
+from myomorph.morphologies.base import Morphology
+from myomorph.terms import ObsTerm
 from myomorph.morphologies.muscle import Muscle, MuscleParams
 from myomorph.morphologies.muscle_reference import ReferenceMuscle, muscle_forces
 from myomorph.morphologies.torque import PD, LowPassTorque, PDGains, Torque

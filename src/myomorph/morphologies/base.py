@@ -16,7 +16,7 @@ import numpy as np
 
 from myomorph.checks import numbers
 from myomorph.models.base import BodyModel
-from myomorph.terms import ObsTerm  # noqa: F401  (re-exported: morphologies build their terms from it)
+from myomorph.terms import ObsTerm
 
 
 class BatchKernel(Protocol):

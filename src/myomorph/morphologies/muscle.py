@@ -40,7 +40,8 @@ import numpy as np
 from myomorph.checks import number
 from myomorph.models.base import BodyModel
 from myomorph.morphologies._actuators import add_joint_actuator
-from myomorph.morphologies.base import Morphology, ObsTerm, check_positive, fast_index
+from myomorph.morphologies.base import Morphology, check_positive, fast_index
+from myomorph.terms import ObsTerm
 
 
 @dataclass(frozen=True)

@@ -53,7 +53,7 @@ import mujoco
 import numpy as np
 
 from myomorph.models.base import BodyModel
-from myomorph.morphologies.base import ObsTerm
+from myomorph.terms import ObsTerm
 from myomorph.tasks.base import StepResult, Task
 
 STARTS = ("standing", "free_fall")
