@@ -60,3 +60,15 @@ def test_mpc_learner_runs_and_reports_open_loop_and_closed_loop(tmp_path):
     from myomorph.report.mpc import plot_sweep
 
     assert plot_sweep(run_dir.parent).stat().st_size > 0
+
+
+def test_a_run_whose_every_rollout_diverged_is_flagged_not_silently_done(tmp_path):
+    _, result = _run(tmp_path, extra="[base.morphology_kwargs]\ntau_max = 1e6")
+    assert result["diverged"] == result["evaluations"] == 18
+    assert result["best_diverged"] is True
+    assert result["final_angle_shoulder"] is None and result["final_angle_elbow"] is None
+    assert result["best_cost"] == pytest.approx(1e6)  # the divergence penalty, not a plausible cost
+    from myomorph.cli import main
+
+    assert main(["report", str(tmp_path / "oc_test"), "--out", str(tmp_path / "page")]) == 0
+    assert "## Diverged runs" in (tmp_path / "page" / "report.md").read_text()

@@ -81,6 +81,12 @@ def write_page(sweep: SweepData, metrics: list[str], figures: dict[str, list[str
             msg = f"{err.get('type', '?')}: {err.get('message', '')}".replace("|", "\\|")
             out.append(f"| `{r.run_id}` | {r.seed} | {msg.splitlines()[0] if msg else ''} |")
         out.append("")
+    diverged = [r for r in runs if r.status == "done" and (r.result or {}).get("best_diverged")]
+    if diverged:
+        out += ["## Diverged runs", "", "Done, but even the best solution's simulation diverged: its cost is the "
+                "divergence penalty and its final state is meaningless.", "", "| run | seed |", "|---|---|"]
+        out += [f"| `{r.run_id}` | {r.seed} |" for r in diverged]
+        out.append("")
     if incomplete:
         out += ["## Incomplete runs", "", "| run | seed | status |", "|---|---|---|"]
         out += [f"| `{r.run_id}` | {r.seed} | {r.status} |" for r in incomplete]

@@ -41,11 +41,14 @@ def optimise_with_checkpoints(problem: ControlProblem, config: OCConfig, run, st
 
 
 def summarise(problem: ControlProblem, best_x: np.ndarray) -> dict:
-    """The best solution's controls and final joint state."""
+    """The best solution's controls and final joint state; ``best_diverged`` when even the best
+    rollout blew up (its final angles are then meaningless and reported as None)."""
     traj = problem.rollouts(best_x[None])
     joints = problem.env.body.joints
-    final = {f"final_angle_{j}": float(traj.qpos[0, -1, problem.env.model.joint(j).qposadr[0]]) for j in joints}
-    return {"controls": problem.param.controls(best_x)[0], **final}
+    diverged = bool(traj.diverged[0])
+    final = {f"final_angle_{j}": None if diverged else float(traj.qpos[0, -1, problem.env.model.joint(j).qposadr[0]])
+             for j in joints}
+    return {"controls": problem.param.controls(best_x)[0], "best_diverged": diverged, **final}
 
 
 @learner(config=OCConfig, report=REPORT)
