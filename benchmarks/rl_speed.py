@@ -55,7 +55,7 @@ def mpo_rate(args: argparse.Namespace) -> float:
         # Epoch 1 ends at the warm-up (where the first update block runs); epoch 2 is timed.
         train(args.env, config, steps=args.warmup + args.steps, seed=args.seed, out_dir=out,
               test_episodes=0, epoch_steps=args.warmup, verbose=False, checkpoint_every=10**9)
-        rows = read_log(f"{out}/log.csv")
+        rows = read_log(f"{out}/metrics.csv")
     first, second = rows[0], rows[-1]
     steps = int(second["step"]) - int(first["step"])
     return steps / (float(second["time"]) - float(first["time"]))

@@ -131,7 +131,7 @@ def test_unimportable_lazy_learner_names_it(monkeypatch):
 def test_lazy_entries_for_the_real_learners():
     assert LAZY_LEARNERS["cmaes"] == "myomorph.optim.oc:run_oc"
     assert LAZY_LEARNERS["mpc"] == "myomorph.optim.mpc:run_mpc"
-    assert LAZY_LEARNERS["mpo"] == "myomorph.rl.learner:run_mpo"
+    assert LAZY_LEARNERS["mpo"] == "myomorph.experiments.adapters.mpo:run_mpo"
 
 
 def test_register_learner_and_dotted_path():

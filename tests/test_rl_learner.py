@@ -7,7 +7,7 @@ import pytest
 
 from myomorph.experiments import parse_spec, run_spec
 from myomorph.rl import robustness
-from myomorph.rl.learner import training_config, MPO_DEFAULTS
+from myomorph.experiments.adapters.mpo import MPO_DEFAULTS, training_config
 
 SPEC = """
 name = "mpo_test"
@@ -34,6 +34,8 @@ def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path):
     assert res["steps"] == 400 and np.isfinite(res["test_return_mean"])
     assert set(res["robustness"]) == {"none", "dynamic 1.5 kg", "chaotic 1.0 kg"}
     assert (run_dir / "metrics.csv").read_text().startswith("step,")
+    assert len((run_dir / "metrics.csv").read_text().splitlines()) == 3  # header + 2 epochs
+    assert not (run_dir / "mpo").exists() and (run_dir / "checkpoint.pkl").exists()
     rollouts = robustness.load(run_dir / "robustness.npz")
     assert [r.name for r in rollouts] == ["none", "dynamic 1.5 kg", "chaotic 1.0 kg"]
     np.testing.assert_array_equal(rollouts[0].goals, robustness.fixed_goals(2))

@@ -21,7 +21,7 @@ def test_mpo_solves_pendulum_within_30k_steps(tmp_path, request):
     result = train("Pendulum-v1", pendulum_config(), steps=30_000, seed=0, out_dir=tmp_path,
                    test_episodes=10, epoch_steps=2_000, verbose=True)
     wall = time.perf_counter() - start
-    rows = read_log(tmp_path / "log.csv")
+    rows = read_log(tmp_path / "metrics.csv")
     solved_at = next((int(r["step"]) for r in rows if float(r["test_return_mean"]) > -300), None)
     print(f"\nPendulum-v1: final test return {result['test_return_mean']:.1f} +- "
           f"{result['test_return_std']:.1f} (10 episodes), first epoch above -300 at "

@@ -3,15 +3,17 @@
 import csv
 import json
 import math
+import os
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 from myomorph.rl import MPOConfig, evaluate, load_policy, run_training, train
-from myomorph.rl.checkpoint import load_checkpoint
+from myomorph.rundir.context import read_checkpoint
 from myomorph.rl.logger import COLUMNS, TIMING_COLUMNS, read_log
 
 torch.set_num_threads(1)
@@ -34,7 +36,7 @@ def _reproducible(rows):
 
 
 def _weights(run_dir):
-    return load_checkpoint(run_dir / "checkpoint.pt")["agent"]
+    return read_checkpoint(run_dir / "checkpoint.pkl")["state"]["agent"]
 
 
 def _assert_same_state(a, b):
@@ -56,19 +58,23 @@ def test_smoke_run_writes_log_checkpoint_and_finite_losses(tmp_path, capsys):
     elapsed = time.perf_counter() - start
     out = capsys.readouterr().out
     assert "steps/s" in out and "ETA" in out and "epoch 3" in out
-    rows = read_log(tmp_path / "log.csv")
+    rows = read_log(tmp_path / "metrics.csv")
     assert len(rows) == 3 and list(rows[0]) == list(COLUMNS)
     assert [int(r["step"]) for r in rows] == [100, 200, 300]
     last = rows[-1]
     for key in ("critic_loss", "policy_loss", "temperature", "test_return_mean"):
         assert math.isfinite(float(last[key])), key
     assert int(last["updates"]) > 0 and float(last["steps_per_second"]) > 0
-    assert (tmp_path / "checkpoint.pt").exists() and (tmp_path / "config.json").exists()
+    assert (tmp_path / "checkpoint.pkl").exists() and (tmp_path / "config.json").exists()
     assert json.loads((tmp_path / "result.json").read_text()) == result
     assert result["steps"] == 300 and result["env_state"] == "pickle"
     times = [float(r["time"]) for r in rows]
     assert times == sorted(times) and 0 < result["wall_time"] <= elapsed
-    assert not list(tmp_path.glob(".*.tmp"))  # atomic writes left no temp files
+    assert not list(tmp_path.glob(".*.tmp*"))  # atomic writes left no temp files
+    # the same run directory as any runner run: report reads it, no mpo/ folder
+    assert {"config.json", "versions.json", "events.jsonl", "metrics.csv", "checkpoint.pkl",
+            "result.json", "lock"} <= {p.name for p in tmp_path.iterdir()}
+    assert not (tmp_path / "mpo").exists()
 
 
 @pytest.mark.parametrize("changes", [
@@ -81,10 +87,10 @@ def test_resume_is_bit_identical(tmp_path, changes):
     _train(straight, 400, **changes)
     _train(split, 200, **changes)
     # An epoch that finished after the last checkpoint is dropped on resume:
-    with open(split / "log.csv", "a") as handle:
+    with open(split / "metrics.csv", "a") as handle:
         handle.write(",".join(["999"] * len(COLUMNS)) + "\n")
     _train(split, 400, **changes)
-    rows_a, rows_b = read_log(straight / "log.csv"), read_log(split / "log.csv")
+    rows_a, rows_b = read_log(straight / "metrics.csv"), read_log(split / "metrics.csv")
     assert len(rows_a) == 4
     assert _reproducible(rows_a) == _reproducible(rows_b)
     _assert_same_state(_weights(straight), _weights(split))
@@ -94,7 +100,7 @@ def test_same_seed_same_numbers_other_seed_other_numbers(tmp_path):
     _train(tmp_path / "a", 200, seed=3)
     _train(tmp_path / "b", 200, seed=3)
     _train(tmp_path / "c", 200, seed=4)
-    rows = {k: _reproducible(read_log(tmp_path / k / "log.csv")) for k in "abc"}
+    rows = {k: _reproducible(read_log(tmp_path / k / "metrics.csv")) for k in "abc"}
     assert rows["a"] == rows["b"] and rows["a"] != rows["c"]
     _assert_same_state(_weights(tmp_path / "a"), _weights(tmp_path / "b"))
     a, c = _weights(tmp_path / "a"), _weights(tmp_path / "c")
@@ -119,8 +125,8 @@ def test_auto_env_state_falls_back_to_reseed_and_still_resumes_exactly(tmp_path)
     assert run(tmp_path / "a", 300)["env_state"] == "reseed"
     run(tmp_path / "b", 100)
     run(tmp_path / "b", 300)
-    assert _reproducible(read_log(tmp_path / "a" / "log.csv")) == _reproducible(
-        read_log(tmp_path / "b" / "log.csv"))
+    assert _reproducible(read_log(tmp_path / "a" / "metrics.csv")) == _reproducible(
+        read_log(tmp_path / "b" / "metrics.csv"))
 
 
 def test_resume_refuses_other_settings(tmp_path):
@@ -152,9 +158,75 @@ def test_run_training_dict_entry_point(tmp_path):
     assert second["steps"] == 200 and second["epochs"] == 2
     assert math.isfinite(second["test_return_mean"]) and second["wall_time"] > 0
     assert run_training(spec, tmp_path, seed=1) == second  # finished: reported, not re-run
-    with open(tmp_path / "log.csv") as handle:
+    with open(tmp_path / "metrics.csv") as handle:
         assert len(list(csv.DictReader(handle))) == 2
     with pytest.raises(KeyError, match="stepz"):
         run_training(dict(spec, stepz=3), tmp_path, seed=1)
     with pytest.raises(KeyError, match="lr_x"):
         run_training(dict(spec, agent={"lr_x": 1}), tmp_path, seed=1)
+
+
+def test_rl_streams_are_the_seed_sequences_they_always_were():
+    # The streams of the old rl seeding module, written out: SeedSequence(seed, spawn_key=key)
+    from myomorph.rl.trainer import AGENT, TEST_ENVS, TRAIN_ENVS, int_seeds
+    from myomorph.rundir import RunContext, seed_sequence
+
+    assert seed_sequence(7, AGENT).spawn_key == (0,)
+    for key in [(TRAIN_ENVS, 0), (TRAIN_ENVS, 5), (TEST_ENVS, 3)]:
+        expected = np.random.SeedSequence(entropy=7, spawn_key=key).generate_state(4)
+        assert int_seeds(7, 4, key) == [int(v) for v in expected]
+    run = RunContext.__new__(RunContext)
+    run.seed = 7
+    assert run.seed_sequence((TRAIN_ENVS, 2)).spawn_key == (1, 2)
+    # named streams keep their old keys (sha256 of the name), tuple entries each get one
+    named = run.seed_sequence("env").spawn_key
+    assert run.seed_sequence(("env", 3)).spawn_key == (*named, 3)
+
+
+def test_train_extends_a_finished_run_when_steps_grow(tmp_path):
+    first = _train(tmp_path, 100)
+    assert first["steps"] == 100
+    second = _train(tmp_path, 200)
+    assert second["steps"] == 200 and len(read_log(tmp_path / "metrics.csv")) == 2
+    events = [json.loads(line)["event"] for line in (tmp_path / "events.jsonl").open()]
+    assert events == ["start", "done", "extended", "resume", "done"]
+    assert json.loads((tmp_path / "result.prev.json").read_text()) == first
+
+
+def test_myomorph_train_makes_a_run_directory_report_and_play_read(tmp_path):
+    import subprocess
+    import sys
+
+    config = tmp_path / "agent.toml"
+    config.write_text("\n".join(f"{k} = {json.dumps(v)}" for k, v in TINY.items()) + "\n")
+    out = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
+    cmd = [sys.executable, "-m", "myomorph.cli"]
+    done = subprocess.run(cmd + ["train", ENV, "--config", str(config), "--steps", "200",
+                                 "--epoch-steps", "100", "--test-episodes", "1", "--out", str(out)],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    rows = read_log(out / "metrics.csv")
+    assert [r["step"] for r in rows] == ["100", "200"]
+    record = json.loads((out / "config.json").read_text())
+    assert record["learner"] == "mpo" and record["seed"] == 0 and record["config"]["steps"] == 200
+    rep = subprocess.run(cmd + ["report", str(out)], capture_output=True, text=True, env=env,
+                         timeout=300)
+    assert rep.returncode == 0, rep.stderr
+    page = (out / "report" / "report.md").read_text()
+    assert "1 done" in page and "`test_return_mean` against `step`" in page
+    play = subprocess.run(cmd + ["play", str(out), "--episodes", "1"], capture_output=True,
+                          text=True, env=env, timeout=300)
+    assert play.returncode == 0 and play.stdout.startswith("score"), play.stderr
+
+
+def test_rl_does_not_import_the_runner():
+    import ast
+
+    import myomorph.rl
+
+    for path in Path(myomorph.rl.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.startswith("myomorph.experiments") for n in names), path

@@ -32,7 +32,7 @@ Learner = Callable[[dict, Any], dict]
 LAZY_LEARNERS: dict[str, str] = {
     "cmaes": "myomorph.optim.oc:run_oc",
     "mpc": "myomorph.optim.mpc:run_mpc",
-    "mpo": "myomorph.rl.learner:run_mpo",
+    "mpo": "myomorph.experiments.adapters.mpo:run_mpo",
     "toy-cmaes": "myomorph.experiments.toy:run_toy_cmaes",
 }
 

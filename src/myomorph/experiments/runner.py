@@ -17,20 +17,18 @@ computing a run dies (segfault, out of memory), the driver records ``error.json`
 from __future__ import annotations
 
 import contextlib
-import copy
 import hashlib
-import os
 import sys
 import time
-import traceback
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from . import store
+from myomorph.rundir import RunContext, RunLocked, run_in_dir, store
+from myomorph.rundir.run import error_info
+
 from .backends import BACKENDS, WorkerDied, make_backend
-from .context import RunContext
 from .learners import get_learner, learner_report_defaults
 from .spec import RunSpec, Spec, load_spec
 
@@ -73,67 +71,33 @@ def _describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
-def _error_info(exc: BaseException, **extra) -> dict:
-    return {"type": type(exc).__name__, "message": str(exc),
-            "traceback": "".join(traceback.format_exception(exc)), "time": time.time(), **extra}
-
-
-def _write_record(run_dir: Path, record: dict) -> None:
-    path = run_dir / store.CONFIG
-    old = store.read_json(path)
-    if old is None:
-        store.atomic_write_json(path, record)
-    elif old != store.to_jsonable(record):
-        raise RuntimeError(f"{path} describes another run than {record['run_id']}")
+def _learner_of(record: dict):
+    def call(config: dict, run: RunContext) -> dict:
+        return get_learner(record["learner"])(config, run)
+    return call
 
 
 def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str) -> dict:
     """Compute one run in this process (any backend calls this). Never raises an Exception.
 
-    Returns ``{"run_id", "status": "done"|"failed"|"running"|"skipped", ...}``.
+    Returns ``{"run_id", "status": "done"|"failed"|"running"|"skipped", ...}``. The run
+    directory is written by ``myomorph.rundir.run_in_dir``.
     """
     run_dir = Path(sweep_dir) / record["run_id"]
     run_dir.mkdir(parents=True, exist_ok=True)
     out = {"run_id": record["run_id"]}
     if (run_dir / store.RESULT).exists():
         return {**out, "status": "skipped"}
-    lock = store.RunLock(run_dir)
-    if not lock.acquire():
-        return {**out, "status": "running"}
-    t0 = time.monotonic()
     try:
-        if (run_dir / store.RESULT).exists():  # finished by another runner meanwhile
-            return {**out, "status": "skipped"}
-        _write_record(run_dir, record)
-        if not (run_dir / store.VERSIONS).exists():
-            store.atomic_write_json(run_dir / store.VERSIONS, store.versions())
-        elif store.read_json(run_dir / store.VERSIONS) != store.to_jsonable(store.versions()):
-            store.append_event(run_dir, "versions_changed", now=store.versions())
-        if (run_dir / store.ERROR).exists():
-            os.replace(run_dir / store.ERROR, run_dir / "error.prev.json")
-        resume = (run_dir / store.CHECKPOINT).exists()
-        store.append_event(run_dir, "resume" if resume else "start", invocation=invocation)
-        ctx = RunContext(run_dir, record["seed"], run_id=record["run_id"], quick=quick)
-        result = get_learner(record["learner"])(copy.deepcopy(record["config"]), ctx)
-        if not isinstance(result, dict):
-            raise TypeError(f"learner {record['learner']!r} returned {type(result).__name__}, "
-                            "not a dict")
-        store.atomic_write_json(run_dir / store.RESULT, result)
-        wall = time.monotonic() - t0
-        store.append_event(run_dir, "done", invocation=invocation, wall_s=wall)
-        return {**out, "status": "done", "wall_s": wall}
-    except Exception as exc:
-        wall = time.monotonic() - t0
-        store.atomic_write_json(run_dir / store.ERROR, _error_info(exc, wall_s=wall))
-        store.append_event(run_dir, "failed", invocation=invocation, wall_s=wall,
-                           error=_describe(exc))
+        done = run_in_dir(run_dir, record, _learner_of(record), quick=quick,
+                          invocation=invocation)
+    except RunLocked:
+        return {**out, "status": "running"}
+    except Exception as exc:  # recorded in error.json and events.jsonl by run_in_dir
         return {**out, "status": "failed", "error": _describe(exc)}
-    except BaseException as exc:  # Ctrl-C, SIGTERM in a pool worker: resumable, not failed
-        store.append_event(run_dir, "interrupted", invocation=invocation,
-                           reason=type(exc).__name__)
-        raise
-    finally:
-        lock.release()
+    if done["status"] == "skipped":  # finished by another runner meanwhile
+        return {**out, "status": "skipped"}
+    return {**out, "status": "done", "wall_s": done["wall_s"]}
 
 
 def _started_here(run_dir: Path, invocation: str, wait_s: float = 10.0) -> bool:
@@ -179,7 +143,7 @@ def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
 def _record_driver_error(run_dir: Path, exc: BaseException, invocation: str) -> dict:
     """Record a failure the run could not record itself (its process died)."""
     run_dir.mkdir(parents=True, exist_ok=True)
-    store.atomic_write_json(run_dir / store.ERROR, _error_info(exc, recorded_by="driver"))
+    store.atomic_write_json(run_dir / store.ERROR, error_info(exc, recorded_by="driver"))
     store.append_event(run_dir, "failed", invocation=invocation, error=_describe(exc))
     return {"status": "failed", "error": _describe(exc)}
 

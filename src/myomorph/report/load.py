@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from myomorph.experiments import store
+from myomorph.rundir import store
 
 X_CANDIDATES = ("evaluations", "generation", "epoch", "steps", "step")
 ROW = "row"  # x = the metrics row number (1, 2, ...)
@@ -134,10 +134,17 @@ def _run_data(run_dir: Path, run_id: str, seed: int, cell: dict) -> RunData:
 
 def load_sweep(sweep_dir: Path) -> SweepData:
     """The runs of a sweep directory. With ``sweep.json`` the spec's runs are read (missing
-    ones count as pending, stray directories are listed); without, every run directory."""
+    ones count as pending, stray directories are listed); without, every run directory. A
+    single run's directory (it holds ``config.json``) reads as a sweep of that one run."""
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise FileNotFoundError(f"no sweep directory {sweep_dir}")
+    if (sweep_dir / store.CONFIG).is_file():  # one run's directory (e.g. ``myomorph train``)
+        rec = store.read_json(sweep_dir / store.CONFIG)
+        run = _run_data(sweep_dir, rec.get("run_id", sweep_dir.name), rec["seed"],
+                        rec.get("cell", {}))
+        return SweepData(sweep_dir, sweep_dir.name, "", rec.get("learner", "?"), [],
+                         dict(rec.get("report", {})), [run], [])
     on_disk = sorted(p.name for p in sweep_dir.iterdir() if (p / store.CONFIG).is_file())
     sweep = store.read_json(sweep_dir / "sweep.json")
     runs = []

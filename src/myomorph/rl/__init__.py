@@ -2,6 +2,7 @@
 
 Public API:
     MPOConfig: typed hyperparameters (paper Table 4 / TonicRL defaults).
+    TrainSchedule: steps, epoch steps, test episodes, checkpoint interval (their defaults).
     pendulum_config: settings suited to Gymnasium's Pendulum-v1.
     train: train on any Gymnasium env with a Box action space.
     evaluate: score a run's policy on seeded episodes.
@@ -10,10 +11,10 @@ Public API:
 """
 
 from myomorph.rl.agent import MPOAgent
-from myomorph.rl.config import MPOConfig, pendulum_config
+from myomorph.rl.config import MPOConfig, TrainSchedule, pendulum_config
 from myomorph.rl.play import Policy, evaluate, load_policy
 from myomorph.rl.run import run_training
 from myomorph.rl.trainer import train
 
-__all__ = ["MPOAgent", "MPOConfig", "Policy", "evaluate", "load_policy", "pendulum_config",
-           "run_training", "train"]
+__all__ = ["MPOAgent", "MPOConfig", "Policy", "TrainSchedule", "evaluate", "load_policy",
+           "pendulum_config", "run_training", "train"]

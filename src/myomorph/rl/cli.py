@@ -10,40 +10,41 @@ from pathlib import Path
 
 def _train(args) -> int:
     import myomorph  # noqa: F401  (registers the envs)
-    from myomorph.rl.config import MPOConfig
+    from myomorph.rl.config import MPOConfig, TrainSchedule
     from myomorph.rl.trainer import train
 
     if args.agent != "mpo":
         raise ValueError(f"unknown agent {args.agent!r}; available: mpo")
-    if args.steps <= 0:
+    if args.steps is not None and args.steps <= 0:
         raise ValueError(f"--steps must be positive, got {args.steps}")
+    given = dict(steps=args.steps, epoch_steps=args.epoch_steps, test_episodes=args.test_episodes)
+    schedule = TrainSchedule.from_dict({k: v for k, v in given.items() if v is not None})
     config = MPOConfig.from_toml(args.config) if args.config else MPOConfig()
     env_kwargs = json.loads(args.env_kwargs) if args.env_kwargs else {}
-    result = train(args.env_id, config, steps=args.steps, seed=args.seed, out_dir=args.out,
-                   env_kwargs=env_kwargs, test_episodes=args.test_episodes,
-                   epoch_steps=args.epoch_steps, verbose=True)
+    result = train(args.env_id, config, seed=args.seed, out_dir=args.out, env_kwargs=env_kwargs,
+                   verbose=True, **schedule.to_dict())
     print(f"final test return {result['test_return_mean']:.3f} +- {result['test_return_std']:.3f} "
           f"after {result['steps']} steps ({result['wall_time']:.0f} s); run in {args.out}")
     return 0
 
 
 def _train_dir(run_dir: Path) -> Path:
-    """A ``myomorph train`` directory, or a runner's MPO run (its ``mpo/`` folder)."""
-    if (run_dir / "checkpoint.pt").exists():
+    """A run directory of ``myomorph train`` or of the runner's ``mpo`` learner."""
+    from myomorph.rundir import store
+
+    if (run_dir / store.CHECKPOINT).exists():
         return run_dir
-    if (run_dir / "mpo" / "checkpoint.pt").exists():
-        return run_dir / "mpo"
-    raise FileNotFoundError(f"{run_dir} holds no trained policy (no checkpoint.pt here or in mpo/)")
+    raise FileNotFoundError(f"{run_dir} holds no trained policy (no {store.CHECKPOINT})")
 
 
 def _play(args) -> int:
     import myomorph  # noqa: F401
-    from myomorph.rl.play import evaluate, renderer_problem
+    from myomorph.rl.play import evaluate, load_policy, renderer_problem
 
     run_dir = _train_dir(Path(args.run_dir))
     video_dir = None
     if args.video:
-        settings = json.loads((run_dir / "config.json").read_text())
+        settings = load_policy(run_dir).settings
         problem = renderer_problem(settings["env"], settings.get("env_kwargs"))
         if problem:
             print(f"no video: {problem}")
@@ -75,11 +76,11 @@ def add_cli(subparsers) -> None:
     p.add_argument("env_id")
     p.add_argument("--agent", default="mpo")
     p.add_argument("--config", help="TOML file of MPOConfig overrides (paper Table 4 defaults otherwise)")
-    p.add_argument("--steps", type=int, default=1_000_000)
+    p.add_argument("--steps", type=int, help="total env steps (default: TrainSchedule.steps)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="the run directory (resumed if it holds a checkpoint)")
-    p.add_argument("--epoch-steps", type=int, default=20_000)
-    p.add_argument("--test-episodes", type=int, default=5)
+    p.add_argument("--epoch-steps", type=int, help="default: TrainSchedule.epoch_steps")
+    p.add_argument("--test-episodes", type=int, help="default: TrainSchedule.test_episodes")
     p.add_argument("--env-kwargs", help="JSON of gymnasium.make keyword arguments")
     p.set_defaults(func=_train)
 

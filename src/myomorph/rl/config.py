@@ -158,7 +158,7 @@ class MPOConfig:
         unknown = [key for key in values if key not in known]
         if unknown:
             raise KeyError(f"unknown MPOConfig key(s): {', '.join(map(repr, unknown))}")
-        kwargs = {key: _coerce(known[key], value) for key, value in values.items()}
+        kwargs = {key: _coerce(known[key], value, cls.__name__) for key, value in values.items()}
         return cls(**kwargs)
 
     @classmethod
@@ -171,32 +171,32 @@ class MPOConfig:
         return cls.from_dict(data)
 
 
-def _coerce(spec: dataclasses.Field, value: Any) -> Any:
+def _coerce(spec: dataclasses.Field, value: Any, owner: str = "MPOConfig") -> Any:
     default = spec.default
-    name = spec.name
+    name = f"{owner}.{spec.name}"
     if isinstance(default, bool):
         if not isinstance(value, bool):
-            raise TypeError(f"MPOConfig.{name} must be a bool, got {value!r}")
+            raise TypeError(f"{name} must be a bool, got {value!r}")
         return value
     if isinstance(default, int):
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
                 return int(value)  # TOML/JSON users write 5e4
-            raise TypeError(f"MPOConfig.{name} must be an int, got {value!r}")
+            raise TypeError(f"{name} must be an int, got {value!r}")
         return value
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise TypeError(f"MPOConfig.{name} must be a number, got {value!r}")
+            raise TypeError(f"{name} must be a number, got {value!r}")
         return float(value)
     if isinstance(default, str):
         if not isinstance(value, str):
-            raise TypeError(f"MPOConfig.{name} must be a string, got {value!r}")
+            raise TypeError(f"{name} must be a string, got {value!r}")
         return value
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)) or not all(
             isinstance(v, int) and not isinstance(v, bool) for v in value
         ):
-            raise TypeError(f"MPOConfig.{name} must be a list of ints, got {value!r}")
+            raise TypeError(f"{name} must be a list of ints, got {value!r}")
         return tuple(value)
     return value
 
@@ -229,6 +229,47 @@ def _validate(cfg: MPOConfig) -> None:
         check(math.isfinite(getattr(cfg, name)), f"{name} must be finite")
 
 
+@dataclass(frozen=True)
+class TrainSchedule:
+    """How long an MPO run trains, and how often it tests and checkpoints.
+
+    The one place these defaults are written: ``myomorph train``, ``myomorph.rl.train``,
+    ``myomorph.rl.run_training`` and the runner's ``mpo`` learner all read them from here.
+    """
+
+    steps: int = 1_000_000
+    """Total environment steps, all environments together."""
+    epoch_steps: int = 20_000
+    """Environment steps per epoch: the unit of logging, testing and checkpointing."""
+    test_episodes: int = 5
+    """Deterministic test episodes at the end of every epoch (0: none)."""
+    checkpoint_every: int = 1
+    """Epochs between two checkpoints (the last epoch is always checkpointed)."""
+
+    def __post_init__(self) -> None:
+        for name, low in (("steps", 1), ("epoch_steps", 1), ("test_episodes", 0),
+                          ("checkpoint_every", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise TypeError(f"TrainSchedule.{name} must be an int, got {value!r}")
+            if value < low:
+                raise ValueError(f"TrainSchedule.{name} must be >= {low}, got {value}")
+
+    def to_dict(self) -> dict[str, int]:
+        """The schedule as a plain dict."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> TrainSchedule:
+        """A schedule from a dict of overrides; unknown keys are a ``KeyError`` naming them."""
+        known = {f.name: f for f in fields(cls)}
+        unknown = [key for key in values if key not in known]
+        if unknown:
+            raise KeyError(f"unknown TrainSchedule key(s): {', '.join(map(repr, unknown))}; "
+                           f"known: {sorted(known)}")
+        return cls(**{k: _coerce(known[k], v, cls.__name__) for k, v in values.items()})
+
+
 def pendulum_config(**changes: Any) -> MPOConfig:
     """Settings suited to Gymnasium's Pendulum-v1 (one env, early and frequent updates).
 
@@ -243,4 +284,4 @@ def pendulum_config(**changes: Any) -> MPOConfig:
     return MPOConfig.from_dict({**base, **changes})
 
 
-__all__ = ["MPOConfig", "pendulum_config"]
+__all__ = ["MPOConfig", "TrainSchedule", "pendulum_config"]

@@ -12,12 +12,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from myomorph.rl import seeding
 from myomorph.rl.agent import MPOAgent
-from myomorph.rl.checkpoint import CHECKPOINT_NAME, load_checkpoint
 from myomorph.rl.config import MPOConfig
 from myomorph.rl.envs import ActionRescaler, EnvSpec, make_env
-from myomorph.rl.trainer import run_test_episodes
+from myomorph.rl.trainer import int_seeds, run_test_episodes
+from myomorph.rundir import store
+from myomorph.rundir.context import read_checkpoint
 
 EVALUATION_STREAM = 3
 
@@ -49,12 +49,12 @@ def load_policy(run_dir: str | Path) -> Policy:
     """Restores the latest checkpointed policy of a run.
 
     Args:
-        run_dir: a directory written by ``train``.
+        run_dir: a run directory of ``train``, ``myomorph train`` or the runner's ``mpo``.
 
     Returns:
         The deterministic policy.
     """
-    ckpt = load_checkpoint(Path(run_dir) / CHECKPOINT_NAME)
+    ckpt = read_checkpoint(Path(run_dir) / store.CHECKPOINT)["state"]
     settings = ckpt["settings"]
     spaces = ckpt["spaces"]
     config = MPOConfig.from_dict(dict(settings["agent"], device="cpu", buffer_size=1,
@@ -93,7 +93,7 @@ def evaluate(run_dir: str | Path, episodes: int = 10, seed: int = 0,
         env_kwargs = policy.settings["env_kwargs"]
     instance = make_env(env, env_kwargs)
     try:
-        seeds = seeding.int_seeds(seed, episodes, EVALUATION_STREAM)
+        seeds = int_seeds(seed, episodes, EVALUATION_STREAM)
         returns, lengths = run_test_episodes(policy.agent, instance, seeds)
     finally:
         instance.close()
@@ -146,7 +146,7 @@ def record_video(policy: Policy, env: EnvSpec, env_kwargs: dict[str, Any] | None
                                        str(video_dir), episode_trigger=lambda _: True,
                                        disable_logger=True)
     try:
-        run_test_episodes(policy.agent, instance, seeding.int_seeds(seed, 1, 4))
+        run_test_episodes(policy.agent, instance, int_seeds(seed, 1, 4))
     finally:
         instance.close()
     return str(video_dir)
@@ -154,5 +154,5 @@ def record_video(policy: Policy, env: EnvSpec, env_kwargs: dict[str, Any] | None
 
 def read_result(run_dir: str | Path) -> dict[str, Any] | None:
     """The ``result.json`` of a finished run, or None."""
-    path = Path(run_dir) / "result.json"
+    path = Path(run_dir) / store.RESULT
     return json.loads(path.read_text()) if path.exists() else None

@@ -1,20 +1,20 @@
-"""Entry point for an experiment runner: one MPO run from a plain dict."""
+"""One MPO run from a plain dict (``myomorph.rl.run_training``), for scripts and runners."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-from myomorph.rl.config import MPOConfig
+from myomorph.rl.config import MPOConfig, TrainSchedule
 from myomorph.rl.trainer import train
+
+_SCHEDULE_KEYS = tuple(TrainSchedule().to_dict())
 
 RUN_KEYS = {
     "env_id": "Gymnasium id of the env (required), e.g. 'Pendulum-v1' or 'myomorph/...'",
     "env_kwargs": "dict of keyword arguments for gymnasium.make (default {})",
-    "steps": "total environment steps (default 1e6)",
-    "epoch_steps": "environment steps per epoch (default 2e4)",
-    "test_episodes": "deterministic test episodes per epoch (default 5)",
-    "checkpoint_every": "epochs between checkpoints (default 1)",
+    **{key: f"TrainSchedule.{key} (default {value})"
+       for key, value in TrainSchedule().to_dict().items()},
     "agent": "dict of MPOConfig overrides (default {}: the paper's settings)",
     "verbose": "print a progress line per epoch (default False)",
 }
@@ -44,10 +44,7 @@ def run_training(config: dict[str, Any], run_dir: Path, seed: int) -> dict[str, 
     if "env_id" not in config:
         raise KeyError("run_training needs 'env_id'")
     agent = MPOConfig.from_dict(dict(config.get("agent", {})))
-    return train(config["env_id"], agent, steps=int(config.get("steps", 1_000_000)),
-                 seed=int(seed), out_dir=Path(run_dir),
+    schedule = TrainSchedule.from_dict({k: config[k] for k in _SCHEDULE_KEYS if k in config})
+    return train(config["env_id"], agent, seed=int(seed), out_dir=Path(run_dir),
                  env_kwargs=dict(config.get("env_kwargs", {})),
-                 test_episodes=int(config.get("test_episodes", 5)),
-                 epoch_steps=int(config.get("epoch_steps", 20_000)),
-                 checkpoint_every=int(config.get("checkpoint_every", 1)),
-                 verbose=bool(config.get("verbose", False)), resume=True)
+                 verbose=bool(config.get("verbose", False)), **schedule.to_dict())

@@ -1,4 +1,7 @@
-"""Training loop: vector envs, epochs with deterministic tests, CSV log, exact resume.
+"""Training loop: vector envs, epochs with deterministic tests, metrics rows, exact resume.
+
+The run directory is written through ``myomorph.rundir`` (the service every learner uses):
+one ``metrics.csv`` row per epoch, ``checkpoint.pkl``, ``result.json``.
 
 Exact resume. A checkpoint is written at the end of an epoch (after its test episodes and
 its log row). It holds the agent (networks, targets, optimisers, dual variables,
@@ -21,8 +24,6 @@ logs (apart from the timing columns) and identical weights, provided N/2 is a mu
 from __future__ import annotations
 
 import functools
-import json
-import platform
 import time
 from pathlib import Path
 from typing import Any
@@ -31,22 +32,27 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from myomorph.rl import seeding
 from myomorph.rl.agent import MPOAgent
-from myomorph.rl.checkpoint import (CHECKPOINT_NAME, atomic_write_json, load_checkpoint,
-                                    save_checkpoint)
-from myomorph.rl.config import MPOConfig
+from myomorph.rl.config import MPOConfig, TrainSchedule
 from myomorph.rl.envs import ActionRescaler, EnvSpec, flatten_packet, make_env, make_vector_env
-from myomorph.rl.logger import CSVLogger, progress_line
+from myomorph.rl.logger import COLUMNS, progress_line, tensorboard_writer
+from myomorph.rundir import RunContext, run_in_dir, seed_sequence
 
 MAX_TEST_EPISODE_STEPS = 100_000
 
+AGENT, TRAIN_ENVS, TEST_ENVS = 0, 1, 2
+"""Random streams of a run (``myomorph.rundir.seed_sequence`` keys): ``AGENT`` (network init,
+exploration, update and replay sampling), ``(TRAIN_ENVS, epoch)`` (training env seeds at the
+start of ``epoch``: epoch 0 only in the ``pickle`` env-state mode, every epoch in ``reseed``)
+and ``(TEST_ENVS, epoch)`` (the deterministic test episodes of ``epoch``)."""
 
-def _versions() -> dict[str, str]:
-    import myomorph
-    return dict(python=platform.python_version(), torch=torch.__version__,
-                gymnasium=gym.__version__, numpy=np.__version__,
-                myomorph=getattr(myomorph, "__version__", "?"))
+REPORT = {"metrics": ["test_return_mean"], "x": "step", "logy": False}
+"""What ``myomorph report`` draws for an MPO run by default: the learning curve."""
+
+
+def int_seeds(root_seed: int, count: int, stream: int | tuple) -> list[int]:
+    """``count`` 32-bit integer seeds (for ``env.reset(seed=...)``) from one stream."""
+    return [int(s) for s in seed_sequence(root_seed, stream).generate_state(count)]
 
 
 def _env_name(env: EnvSpec) -> str:
@@ -85,27 +91,34 @@ def _stats(values: list[float]) -> dict[str, float | None]:
                 max=float(arr.max()))
 
 
-def train(env: EnvSpec, config: MPOConfig | dict | None = None, steps: int = 1_000_000,
-          seed: int = 0, out_dir: str | Path | None = None,
-          env_kwargs: dict[str, Any] | None = None, test_episodes: int = 5,
-          epoch_steps: int = 20_000, resume: bool = True, checkpoint_every: int = 1,
-          verbose: bool = True, vector_context: str | None = None) -> dict[str, Any]:
+def train(env: EnvSpec, config: MPOConfig | dict | None = None,
+          steps: int = TrainSchedule.steps, seed: int = 0, out_dir: str | Path | None = None,
+          env_kwargs: dict[str, Any] | None = None,
+          test_episodes: int = TrainSchedule.test_episodes,
+          epoch_steps: int = TrainSchedule.epoch_steps, resume: bool = True,
+          checkpoint_every: int = TrainSchedule.checkpoint_every, verbose: bool = True,
+          vector_context: str | None = None, run: RunContext | None = None) -> dict[str, Any]:
     """Trains MPO on a Gymnasium environment with a Box action space.
 
     Args:
         env: a Gymnasium id or a factory returning a new env (called with ``env_kwargs``).
         config: an ``MPOConfig``, a dict of overrides, or None for the paper's defaults.
-        steps: total environment steps (all envs together).
-        seed: root seed of every random stream (see ``myomorph.rl.seeding``).
-        out_dir: run directory (``config.json``, ``log.csv``, ``checkpoint.pt``,
-            ``result.json``); None trains without writing anything.
+        steps: total environment steps (all envs together); see ``TrainSchedule``.
+        seed: root seed of every random stream (see ``AGENT``); ignored when ``run`` is given
+            (its seed is used).
+        out_dir: run directory, written by ``myomorph.rundir.run_in_dir`` like any runner run
+            (``config.json``, ``versions.json``, ``events.jsonl``, ``metrics.csv``,
+            ``checkpoint.pkl``, ``result.json``, ``lock``). A checkpoint there is resumed; a
+            finished run is reported without training, or continued when ``steps`` grew.
+            None (and no ``run``) trains without writing anything.
         env_kwargs: keyword arguments for every env (training and test).
         test_episodes: deterministic test episodes at the end of every epoch.
         epoch_steps: environment steps per epoch (logging, testing, checkpointing unit).
-        resume: continue from ``out_dir/checkpoint.pt`` if present.
+        resume: continue from the checkpoint if there is one; False starts afresh.
         checkpoint_every: write a checkpoint every this many epochs (and at the end).
         verbose: print a progress line per epoch.
         vector_context: multiprocessing start method of the ``AsyncVectorEnv``.
+        run: a ``RunContext`` to write through instead of ``out_dir`` (the runner's learner).
 
     Returns:
         Final metrics: ``test_return_mean``, ``test_return_std``, ``train_return_mean``,
@@ -115,40 +128,58 @@ def train(env: EnvSpec, config: MPOConfig | dict | None = None, steps: int = 1_0
         config = MPOConfig()
     elif isinstance(config, dict):
         config = MPOConfig.from_dict(config)
+    schedule = TrainSchedule(steps=int(steps), epoch_steps=int(epoch_steps),
+                             test_episodes=int(test_episodes),
+                             checkpoint_every=int(checkpoint_every))
+    env_kwargs = dict(env_kwargs or {})
+    if out_dir is None or run is not None:
+        if out_dir is not None:
+            raise ValueError("train: give out_dir or run, not both")
+        return _train(env, config, schedule, run.seed if run else int(seed), env_kwargs, run,
+                      resume, verbose, vector_context)
+    out_dir = Path(out_dir)
+    record = dict(run_id=out_dir.name, learner="mpo", seed=int(seed), cell={},
+                  config=dict(env_id=_env_name(env), env_kwargs=env_kwargs,
+                              agent=config.to_dict(), **schedule.to_dict()),
+                  report=REPORT)
+
+    def learner(_: dict, ctx: RunContext) -> dict:
+        return _train(env, config, schedule, ctx.seed, env_kwargs, ctx, resume, verbose,
+                      vector_context)
+
+    return run_in_dir(out_dir, record, learner, extendable=("steps",),
+                      restart=not resume)["result"]
+
+
+def _train(env: EnvSpec, config: MPOConfig, schedule: TrainSchedule, seed: int,
+           env_kwargs: dict, run: RunContext | None, resume: bool, verbose: bool,
+           vector_context: str | None) -> dict[str, Any]:
     if config.torch_threads > 0:
         torch.set_num_threads(config.torch_threads)
-    run_dir = Path(out_dir) if out_dir is not None else None
-    settings = dict(env=_env_name(env), env_kwargs=env_kwargs or {}, seed=int(seed),
-                    epoch_steps=int(epoch_steps), test_episodes=int(test_episodes),
+    settings = dict(env=_env_name(env), env_kwargs=env_kwargs, seed=int(seed),
+                    epoch_steps=schedule.epoch_steps, test_episodes=schedule.test_episodes,
                     agent=config.to_dict())
-    ckpt_path = run_dir / CHECKPOINT_NAME if run_dir is not None else None
-    checkpoint = (load_checkpoint(ckpt_path)
-                  if resume and ckpt_path is not None and ckpt_path.exists() else None)
+    checkpoint = run.load_checkpoint() if run is not None and resume else None
     if checkpoint is not None and checkpoint["settings"] != settings:
-        raise ValueError(f"{run_dir} holds a run with other settings; use another out_dir "
+        raise ValueError(f"{run.run_dir} holds a run with other settings; use another out_dir "
                          f"(stored: {checkpoint['settings']}, now: {settings})")
-    if run_dir is not None:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_json(run_dir / "config.json",
-                          dict(settings, steps=int(steps), versions=_versions()))
-
     envs = make_vector_env(env, config.parallel, config.sequential, env_kwargs, vector_context)
     test_env = make_env(env, env_kwargs)
     try:
-        return _run(envs, test_env, config, settings, int(steps), int(seed), run_dir,
-                    checkpoint, int(checkpoint_every), verbose)
+        return _run(envs, test_env, config, settings, schedule.steps, int(seed), run,
+                    checkpoint, schedule.checkpoint_every, verbose)
     finally:
         envs.close()
         test_env.close()
 
 
 def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
-         settings: dict, total_steps: int, seed: int, run_dir: Path | None,
+         settings: dict, total_steps: int, seed: int, run: RunContext | None,
          checkpoint: dict | None, checkpoint_every: int, verbose: bool) -> dict[str, Any]:
     num_envs = config.num_envs
     obs_dim = int(test_env.observation_space.shape[0])
     act_dim = int(test_env.action_space.shape[0])
-    agent = MPOAgent(obs_dim, act_dim, config, seeding.stream(seed, seeding.AGENT), num_envs)
+    agent = MPOAgent(obs_dim, act_dim, config, seed_sequence(seed, AGENT), num_envs)
     epoch_steps, test_episodes = settings["epoch_steps"], settings["test_episodes"]
     spaces = dict(obs_dim=obs_dim, act_dim=act_dim,
                   action_low=np.asarray(test_env.action_space.low, np.float64),
@@ -157,12 +188,13 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
     mode = config.env_state
     if mode == "auto":
         mode = "pickle" if all(envs.call("picklable")) else "reseed"
-    first_seeds = seeding.int_seeds(seed, config.parallel, seeding.TRAIN_ENVS, 0)
+    first_seeds = int_seeds(seed, config.parallel, (TRAIN_ENVS, 0))
     packet = flatten_packet(envs.reset(seed=first_seeds)[0])
     obs = packet["obs"]
     ep_return = np.zeros(num_envs)
     ep_length = np.zeros(num_envs, np.int64)
-    counters = dict(epoch=0, episodes=0, wall_time=0.0, log_rows=0)
+    counters = dict(epoch=0, episodes=0, wall_time=0.0)
+    last: dict[str, Any] = {}
     if checkpoint is not None:
         if checkpoint["env_state_mode"] != mode:
             raise ValueError(f"checkpoint used env_state={checkpoint['env_state_mode']!r}")
@@ -172,19 +204,19 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
                                      checkpoint["ep_length"])
         if mode == "pickle":
             envs.set_attr("env_state", list(checkpoint["env_states"]))
-    logger = CSVLogger(run_dir, counters["log_rows"]) if run_dir is not None else None
+        last = dict(checkpoint["last"])
+    tb = tensorboard_writer(run.run_dir) if run is not None else None
 
     session_start = time.perf_counter()
     wall_time0 = counters["wall_time"]  # seconds spent in earlier sessions
     session_steps0 = agent.steps
-    last: dict[str, Any] = {}
     try:
         while agent.steps < total_steps:
             epoch = counters["epoch"]
             epoch_start = time.perf_counter()
             epoch_start_steps = agent.steps
             if mode == "reseed" and epoch > 0:
-                seeds = seeding.int_seeds(seed, config.parallel, seeding.TRAIN_ENVS, epoch)
+                seeds = int_seeds(seed, config.parallel, (TRAIN_ENVS, epoch))
                 obs = flatten_packet(envs.reset(seed=seeds)[0])["obs"]
                 agent.replay.mark_boundary()
                 ep_return[:], ep_length[:] = 0.0, 0
@@ -206,7 +238,7 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
                     ep_return[i], ep_length[i] = 0.0, 0
                 obs = packet["obs"]
 
-            test_seeds = seeding.int_seeds(seed, test_episodes, seeding.TEST_ENVS, epoch)
+            test_seeds = int_seeds(seed, test_episodes, (TEST_ENVS, epoch))
             test_returns, test_lengths = run_test_episodes(agent, test_env, test_seeds)
             counters["epoch"] = epoch + 1
             counters["episodes"] += len(returns)
@@ -226,38 +258,34 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
             if infos:
                 for key in infos[0]:
                     row[key] = float(np.mean([i[key] for i in infos]))
+            unknown = set(row) - set(COLUMNS)
+            if unknown:
+                raise KeyError(f"unknown log columns: {sorted(unknown)}")
             last = row
-            if logger is not None:
-                logger.write(row)
-                counters["log_rows"] = logger.rows
+            if run is not None:
+                run.log_metrics({col: row.get(col) for col in COLUMNS})
+            if tb is not None:
+                for key, value in row.items():
+                    if isinstance(value, (int, float)) and key not in ("step", "epoch"):
+                        tb.add_scalar(key, value, global_step=row["step"])
+                tb.flush()
             if verbose:
                 rate = (agent.steps - session_steps0) / max(now - session_start, 1e-9)
                 print(progress_line(row, total_steps, (total_steps - agent.steps) / rate),
                       flush=True)
             done = agent.steps >= total_steps
-            if run_dir is not None and (done or counters["epoch"] % checkpoint_every == 0):
+            if run is not None and (done or counters["epoch"] % checkpoint_every == 0):
                 counters["wall_time"] = row["time"]
                 state = dict(settings=settings, env_state_mode=mode, counters=dict(counters),
-                             spaces=spaces,
+                             spaces=spaces, last=dict(row),
                              agent=agent.state_dict(), obs=np.array(obs),
                              ep_return=ep_return.copy(), ep_length=ep_length.copy(),
                              env_states=(list(envs.call("get_state"))
                                          if mode == "pickle" else None))
-                save_checkpoint(run_dir / CHECKPOINT_NAME, state)
+                run.save_checkpoint(state)
     finally:
-        if logger is not None:
-            logger.close()
-
-    result = _result(last, agent, counters, mode, run_dir)
-    if run_dir is not None:
-        atomic_write_json(run_dir / "result.json", result)
-    return result
-
-
-def _result(last: dict, agent: MPOAgent, counters: dict, mode: str,
-            run_dir: Path | None) -> dict[str, Any]:
-    if not last and run_dir is not None and (run_dir / "result.json").exists():
-        return json.loads((run_dir / "result.json").read_text())  # already finished
+        if tb is not None:
+            tb.close()
     return dict(test_return_mean=last.get("test_return_mean"),
                 test_return_std=last.get("test_return_std"),
                 train_return_mean=last.get("train_return_mean"), steps=agent.steps,

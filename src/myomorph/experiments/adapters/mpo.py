@@ -1,18 +1,15 @@
 """The ``mpo`` learner of the experiment runner: one MPO training run per runner run.
 
-The trainer keeps its own files (``config.json``, ``log.csv``, ``checkpoint.pt``,
-``result.json``) in the run's ``mpo/`` folder, so they never collide with the runner's; it
-resumes exactly from its checkpoint there. When training ends, ``log.csv`` is copied to the run's
-``metrics.csv`` for the report (learning curves of ``test_return_mean`` against ``steps``).
-The policy loads with ``myomorph.rl.load_policy(run_dir / "mpo")`` or ``myomorph play RUN_DIR``.
+The trainer writes straight into the run directory through the runner's ``RunContext``
+(``metrics.csv``: one row per epoch, the learning curve of ``test_return_mean`` against
+``step``; ``checkpoint.pkl``, resumed exactly), like every other learner. The policy loads
+with ``myomorph.rl.load_policy(run_dir)`` or ``myomorph play RUN_DIR``.
 """
 
 from __future__ import annotations
 
-import shutil
-
-from myomorph.experiments.learners import register_learner
-from myomorph.rl.run import run_training
+from myomorph.rl.config import MPOConfig, TrainSchedule
+from myomorph.rl.trainer import REPORT, train
 
 #: The paper's Table 4 settings per morphology (found by its HPO) for ArmMuJoCo reaching; the
 #: other torque-like morphologies (pd, low-pass) take the torque settings, as the paper gives none.
@@ -30,10 +27,7 @@ MPO_DEFAULTS = {
     "agent_preset": "",
     "env_kwargs": None,  # free-form tables (None: not type-checked by the runner)
     "agent": None,  # MPOConfig overrides, checked by MPOConfig.from_dict
-    "steps": 1_000_000,
-    "epoch_steps": 20_000,
-    "test_episodes": 5,
-    "checkpoint_every": 1,
+    **TrainSchedule().to_dict(),  # steps, epoch_steps, test_episodes, checkpoint_every
     "verbose": False,
     # after training: fixed-goal evaluation without and with these loads, e.g.
     # [{"kind": "dynamic", "mass": 1.5}, {"kind": "chaotic", "mass": 1.0}] (robustness.npz)
@@ -41,11 +35,12 @@ MPO_DEFAULTS = {
     "robustness_goals": 10,
 }
 
-TRAIN_DIR = "mpo"
-
 
 def training_config(config: dict) -> dict:
-    """The ``run_training`` dict of a learner config (env id and agent preset resolved)."""
+    """The training settings of a learner config (env id and agent preset resolved).
+
+    Returns ``{"env_id", "env_kwargs", "agent", "verbose", <TrainSchedule fields>}``.
+    """
     env_id = config["env_id"]
     if config["task"] or config["morphology"]:
         if env_id or not (config["task"] and config["morphology"]):
@@ -66,20 +61,23 @@ def training_config(config: dict) -> dict:
     return out
 
 
-@register_learner("mpo", defaults=MPO_DEFAULTS,
-                  report={"metrics": ["test_return_mean"], "x": "step", "logy": False})
 def run_mpo(config: dict, run) -> dict:
-    """Train MPO as the config says (see ``myomorph.rl.run.RUN_KEYS``), resuming if interrupted."""
-    result = run_training(training_config(config), run.run_dir / TRAIN_DIR, run.seed)
-    log = run.run_dir / TRAIN_DIR / "log.csv"
-    if log.exists():
-        shutil.copyfile(log, run.run_dir / "metrics.csv.tmp")
-        (run.run_dir / "metrics.csv.tmp").replace(run.run_dir / "metrics.csv")
+    """Train MPO as the config says (keys of ``MPO_DEFAULTS``), resuming if interrupted."""
+    settings = training_config(config)
+    schedule = TrainSchedule.from_dict({k: settings[k] for k in TrainSchedule().to_dict()})
+    result = train(settings["env_id"], MPOConfig.from_dict(settings["agent"]),
+                   env_kwargs=settings.get("env_kwargs", {}), verbose=bool(settings["verbose"]),
+                   run=run, **schedule.to_dict())
     result = {k: v for k, v in result.items() if k != "env_state"}
     if config["robustness"] is not None:
         from myomorph.rl import robustness
 
-        rollouts = robustness.evaluate_run(run.run_dir / TRAIN_DIR, config["robustness"], config["robustness_goals"])
+        rollouts = robustness.evaluate_run(run.run_dir, config["robustness"], config["robustness_goals"])
         robustness.save(rollouts, run.run_dir / "robustness.npz")
         result["robustness"] = robustness.summary(rollouts)
     return result
+
+
+run_mpo.learner_name = "mpo"
+run_mpo.defaults = MPO_DEFAULTS
+run_mpo.report_defaults = REPORT

@@ -1,0 +1,1 @@
+"""Learner adapters: the runner's ``fn(config, run)`` for each learner package."""

@@ -1,0 +1,225 @@
+"""``RunContext``: what the runner hands a learner (directory, seeds, metrics, checkpoints)."""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import os
+import pickle
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from myomorph.progress import format_duration
+
+from . import store
+
+_CHECKPOINT_FORMAT = 1
+
+
+Stream = int | str | tuple
+
+
+def _stream_key(stream: int | str) -> int:
+    if isinstance(stream, (int, np.integer)) and stream >= 0:
+        return int(stream)
+    digest = hashlib.sha256(str(stream).encode()).digest()
+    return int.from_bytes(digest[:8], "little")
+
+
+def seed_sequence(root_seed: int, stream: Stream = "default") -> np.random.SeedSequence:
+    """The one seed scheme: ``SeedSequence(root_seed, spawn_key=key(stream))``.
+
+    ``stream`` is a name or a non-negative int (one spawn-key entry), or a tuple of them (one
+    entry each, e.g. ``(1, epoch)``). A non-negative int is its own key; any other value
+    becomes the first 8 bytes of the SHA-256 of its ``str``. Streams are independent of each
+    other and of the order in which they are made.
+    """
+    parts = stream if isinstance(stream, tuple) else (stream,)
+    return np.random.SeedSequence(int(root_seed), spawn_key=tuple(_stream_key(p) for p in parts))
+
+
+def read_checkpoint(path: str | Path) -> dict:
+    """The payload of a checkpoint file, read without touching the run directory.
+
+    Returns ``{"format", "metrics_rows", "state"}``. A checkpoint is a pickle: load only
+    your own runs' checkpoints (a shared policy reads ``policy`` files instead).
+    """
+    path = Path(path)
+    payload = pickle.loads(path.read_bytes())
+    if not isinstance(payload, dict) or payload.get("format") != _CHECKPOINT_FORMAT:
+        raise ValueError(f"{path}: not a myomorph checkpoint")
+    return payload
+
+
+class RunContext:
+    """The run's services for a learner ``fn(config: dict, run: RunContext) -> dict``.
+
+    Attributes:
+        run_dir: the run's own directory (created); the learner may write extra files here.
+        seed: the run's root seed (int). Every random stream derives from it.
+        run_id: the run's id (directory name).
+        quick: True when the sweep runs with ``--quick`` (spec overrides already applied).
+        resumed: True once ``load_checkpoint`` has returned a checkpoint.
+
+    Resume contract: call ``load_checkpoint()`` before the first ``log_metrics``. When it
+    returns a state, ``metrics.csv`` is cut back to the rows logged when that checkpoint was
+    saved, so rows logged after the last checkpoint by an interrupted attempt are not
+    duplicated. When it returns None (or a learner never calls it), the run starts afresh and
+    an old ``metrics.csv`` is discarded at the first ``log_metrics``/``save_checkpoint``.
+    """
+
+    def __init__(self, run_dir: Path, seed: int, *, run_id: str = "", quick: bool = False,
+                 progress_every: float | None = None):
+        self.run_dir = Path(run_dir)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.seed = int(seed)
+        self.run_id = run_id or self.run_dir.name
+        self.quick = bool(quick)
+        self.resumed = False
+        if progress_every is None:
+            progress_every = float(os.environ.get("MYOMORPH_PROGRESS_SECONDS", "10"))
+        self._progress_every = progress_every
+        self._metrics_path = self.run_dir / store.METRICS
+        self._ckpt_path = self.run_dir / store.CHECKPOINT
+        self._header: list[str] | None = None
+        self._rows = 0
+        self._synced = False
+        self._keep_rows: int | None = None  # rows to keep at sync; None = start afresh
+        self._progress_start: tuple[float, int] | None = None
+        self._progress_last = 0.0
+
+    # ----------------------------------------------------------------- random streams
+    def seed_sequence(self, stream: Stream = "default") -> np.random.SeedSequence:
+        """A SeedSequence depending only on (root seed, stream); see ``seed_sequence``."""
+        return seed_sequence(self.seed, stream)
+
+    def rng(self, stream: Stream = "default") -> np.random.Generator:
+        """A new Generator for the named stream, always starting at the same state.
+
+        Distinct names give independent streams; the same name gives the same numbers again.
+        To resume mid-stream, checkpoint ``gen.bit_generator.state`` and restore it.
+        """
+        return np.random.Generator(np.random.PCG64(self.seed_sequence(stream)))
+
+    def int_seed(self, stream: Stream = "default") -> int:
+        """A nonzero int seed in [1, 2**31 - 1] for libraries that take one (pycma, torch)."""
+        value = int(self.seed_sequence(stream).generate_state(1, np.uint32)[0]) & 0x7FFFFFFF
+        return value or 1
+
+    # ----------------------------------------------------------------- metrics
+    def _sync(self) -> None:
+        """Make metrics.csv agree with the checkpoint this attempt resumes from (or none)."""
+        if self._synced:
+            return
+        self._synced = True
+        if self._keep_rows is None:
+            self._metrics_path.unlink(missing_ok=True)
+            return
+        try:
+            data = self._metrics_path.read_bytes()
+        except FileNotFoundError:
+            return
+        lines = data.split(b"\n")[:-1]  # complete lines only; a torn last line is dropped
+        if not lines:
+            self._metrics_path.unlink()
+            return
+        kept = lines[: 1 + self._keep_rows]
+        self._header = next(csv.reader([lines[0].decode()]))
+        self._rows = len(kept) - 1
+        new = b"\n".join(kept) + b"\n"
+        if new != data:
+            store.atomic_write_bytes(self._metrics_path, new)
+
+    def log_metrics(self, row: dict[str, Any]) -> None:
+        """Append one row to ``metrics.csv`` (flushed).
+
+        The first row fixes the columns; a later row may omit columns (written empty) but not
+        add new ones. Values: int, float, bool, str (no newlines) or None; numpy scalars are
+        accepted. Floats are written with full precision (``repr``).
+        """
+        self._sync()
+        values = {}
+        for key, value in row.items():
+            if isinstance(value, np.generic):
+                value = value.item()
+            if value is not None and not isinstance(value, (bool, int, float, str)):
+                raise TypeError(f"metrics column {key!r}: unsupported value {value!r}")
+            if isinstance(value, str) and ("\n" in value or "\r" in value):
+                raise ValueError(f"metrics column {key!r}: newline in value")
+            values[str(key)] = value
+        if self._header is None:
+            self._header = list(values)
+            self._write_line(self._header)
+        else:
+            extra = [k for k in values if k not in self._header]
+            if extra:
+                raise ValueError(f"metrics columns {extra} are not in the header {self._header}"
+                                 " (the first row fixes the columns)")
+        self._write_line([self._cell(values.get(k)) for k in self._header])
+        self._rows += 1
+
+    @staticmethod
+    def _cell(value: Any) -> str:
+        if value is None:
+            return ""
+        if isinstance(value, float):
+            return repr(value)
+        return str(value)
+
+    def _write_line(self, fields: list[str]) -> None:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow(fields)
+        with open(self._metrics_path, "a") as f:
+            f.write(buf.getvalue())
+
+    # ----------------------------------------------------------------- checkpoints
+    def save_checkpoint(self, obj: Any) -> None:
+        """Pickle ``obj`` as the run's checkpoint (temp file + fsync + os.replace).
+
+        Save everything a resume needs: counters, optimiser state, RNG states (including
+        numpy's global RNG where a library uses it, as pycma does).
+        """
+        self._sync()
+        if self._metrics_path.exists():  # the rows a checkpoint refers to reach the disk first
+            with open(self._metrics_path, "rb") as f:
+                os.fsync(f.fileno())
+        payload = {"format": _CHECKPOINT_FORMAT, "metrics_rows": self._rows, "state": obj}
+        store.atomic_write_bytes(self._ckpt_path, pickle.dumps(payload, pickle.HIGHEST_PROTOCOL))
+
+    def load_checkpoint(self) -> Any | None:
+        """The state last given to ``save_checkpoint`` (by any attempt of this run), or None."""
+        try:
+            payload = read_checkpoint(self._ckpt_path)
+        except FileNotFoundError:
+            return None
+        if not self._synced:
+            self._keep_rows = int(payload["metrics_rows"])
+            self._sync()
+        self.resumed = True
+        return payload["state"]
+
+    # ----------------------------------------------------------------- progress
+    def progress(self, done: int, total: int, unit: str = "it") -> None:
+        """Print a progress line (count, rate, ETA) to stderr, at most every few seconds.
+
+        The interval is ``MYOMORPH_PROGRESS_SECONDS`` (default 10); the last step always prints.
+        The rate counts only the steps done in this attempt.
+        """
+        now = time.monotonic()
+        if self._progress_start is None:  # the clock starts at the first call
+            self._progress_start = (now, done)
+            self._progress_last = now
+        if now - self._progress_last < self._progress_every and done < total:
+            return
+        self._progress_last = now
+        t0, d0 = self._progress_start
+        rate = (done - d0) / (now - t0) if now > t0 else float("nan")
+        eta = (total - done) / rate if rate and rate > 0 else float("nan")
+        pct = 100.0 * done / total if total else 100.0
+        print(f"[{self.run_id}] {done}/{total} ({pct:.0f}%) {rate:.3g} {unit}/s "
+              f"ETA {format_duration(eta)}", file=sys.stderr, flush=True)
