@@ -15,6 +15,7 @@ that is not an x column or a wall time, against ``evaluations``/``generation``/`
 from __future__ import annotations
 
 import re
+import sys
 from pathlib import Path
 
 from .load import ROW, X_CANDIDATES, SweepData, load_sweep
@@ -49,6 +50,10 @@ def report(dir: Path, out: Path | None = None) -> Path:
     from .page import write_page
 
     sweep = load_sweep(Path(dir))
+    for run in sweep.runs:
+        why = run.metrics_problem
+        if why:
+            print(f"warning: {run.run_id}: metrics not contiguous: {why}", file=sys.stderr)
     out = Path(out) if out is not None else Path(dir) / "report"
     out.mkdir(parents=True, exist_ok=True)
     metrics, x, lines, panels, logy = _choose(sweep)

@@ -33,6 +33,11 @@ class RunData:
             self._metrics = read_metrics(self.dir / store.METRICS)
         return self._metrics
 
+    @property
+    def metrics_problem(self) -> str | None:
+        """Why this run's ``metrics.csv`` is not a contiguous series of rows, or None."""
+        return metrics_problem(self.dir)
+
     def column(self, name: str) -> np.ndarray | None:
         if name == ROW:
             n = len(next(iter(self.metrics.values()), []))
@@ -66,6 +71,44 @@ def read_metrics(path: Path) -> dict[str, np.ndarray]:
         except ValueError:  # a text column
             continue
     return out
+
+
+INDEX_COLUMNS = ("generation", "epoch")
+"""Columns that count rows 1, 2, ...: a gap in them means rows are missing."""
+
+
+def metrics_problem(run_dir: Path) -> str | None:
+    """Why a run's ``metrics.csv`` is not contiguous (torn rows, a gap in its generation or
+    epoch count, fewer rows than the finished run wrote), or None when it is."""
+    path = Path(run_dir) / store.METRICS
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+    except FileNotFoundError:
+        rows = []
+    problems = []
+    if rows:
+        torn = sum(len(r) != len(rows[0]) for r in rows[1:])
+        if torn:
+            problems.append(f"{torn} torn rows")
+        for name in INDEX_COLUMNS:
+            if name in rows[0]:
+                j = rows[0].index(name)
+                try:
+                    values = [int(float(r[j])) for r in rows[1:] if len(r) == len(rows[0])]
+                except ValueError:
+                    break
+                for a, b in zip([0, *values], values):
+                    if b != a + 1:
+                        problems.append(f"{name} jumps from {a} to {b} (rows missing)")
+                        break
+                break
+    done = [e for e in store.read_events(run_dir) if e.get("event") == "done"]
+    expected = done[-1].get("metrics_rows") if done else None
+    found = max(len(rows) - 1, 0)
+    if expected is not None and found < expected:
+        problems.append(f"{found} of the {expected} rows the run wrote (rows missing)")
+    return "; ".join(problems) or None
 
 
 @dataclass

@@ -63,6 +63,15 @@ def write_page(sweep: SweepData, metrics: list[str], figures: dict[str, list[str
             f"95% percentile bootstrap CI ({BOOTSTRAP_REPS} resamples of the seeds, "
             f"stratified per cell, RNG seed {BOOTSTRAP_SEED}). Final value: the `result.json` "
             "entry of that name where there is one, else the last metrics row.", ""]
+    damaged = [(r, r.metrics_problem) for r in runs]
+    damaged = [(r, why) for r, why in damaged if why]
+    if damaged:
+        out += ["## Warning: metrics not contiguous", "",
+                "These runs' `metrics.csv` lost rows; their curves are drawn on the rows that "
+                "survive. Delete the run directory (or rerun an unfinished one) to recompute.",
+                "", "| run | seed | problem |", "|---|---|---|"]
+        out += [f"| `{r.run_id}` | {r.seed} | {why} |" for r, why in damaged]
+        out.append("")
     columns = sweep.numeric_columns()
     for metric in metrics:
         out += [f"## {metric}", ""]

@@ -69,7 +69,9 @@ class RunContext:
     Resume contract: call ``load_checkpoint()`` before the first ``log_metrics``. When it
     returns a state, ``metrics.csv`` is cut back to the rows logged when that checkpoint was
     saved, so rows logged after the last checkpoint by an interrupted attempt are not
-    duplicated. When it returns None (or a learner never calls it), the run starts afresh and
+    duplicated. A ``metrics.csv`` that lost rows the checkpoint saw (deleted, truncated, torn,
+    edited: checked by count and SHA-256) makes ``load_checkpoint`` return None, so the run
+    is recomputed from the start; a ``metrics_damaged`` event and a warning on stderr say so. When it returns None (or a learner never calls it), the run starts afresh and
     an old ``metrics.csv`` is discarded at the first ``log_metrics``/``save_checkpoint``.
     """
 
@@ -88,6 +90,7 @@ class RunContext:
         self._ckpt_path = self.run_dir / store.CHECKPOINT
         self._header: list[str] | None = None
         self._rows = 0
+        self._hash = hashlib.sha256()  # of the metrics bytes written so far (header + rows)
         self._synced = False
         self._keep_rows: int | None = None  # rows to keep at sync; None = start afresh
         self._progress_start: tuple[float, int] | None = None
@@ -112,6 +115,11 @@ class RunContext:
         return value or 1
 
     # ----------------------------------------------------------------- metrics
+    @property
+    def metrics_rows(self) -> int:
+        """Rows of ``metrics.csv`` written so far (kept ones of earlier attempts included)."""
+        return self._rows
+
     def _sync(self) -> None:
         """Make metrics.csv agree with the checkpoint this attempt resumes from (or none)."""
         if self._synced:
@@ -132,9 +140,25 @@ class RunContext:
         self._header = next(csv.reader([lines[0].decode()]))
         self._rows = len(kept) - 1
         new = b"\n".join(kept) + b"\n"
+        self._hash = hashlib.sha256(new)
         if new != data:
             store.atomic_write_bytes(self._metrics_path, new)
 
+    def _metrics_damage(self, payload: dict) -> tuple[int, str] | None:
+        """Why ``metrics.csv`` does not hold the rows the checkpoint saw, or None."""
+        expected = int(payload["metrics_rows"])
+        try:
+            data = self._metrics_path.read_bytes()
+        except FileNotFoundError:
+            return (0, "is missing") if expected else None
+        kept = data.split(b"\n")[:-1][: 1 + expected]
+        found = max(len(kept) - 1, 0)
+        if found < expected:
+            return found, f"has {found} complete rows"
+        digest = payload.get("metrics_sha256")
+        if digest is not None and hashlib.sha256(b"\n".join(kept) + b"\n").hexdigest() != digest:
+            return found, "has rows that differ from those the checkpoint was saved with"
+        return None
     def log_metrics(self, row: dict[str, Any]) -> None:
         """Append one row to ``metrics.csv`` (flushed).
 
@@ -174,8 +198,10 @@ class RunContext:
     def _write_line(self, fields: list[str]) -> None:
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerow(fields)
-        with open(self._metrics_path, "a") as f:
-            f.write(buf.getvalue())
+        line = buf.getvalue().encode()
+        with open(self._metrics_path, "ab") as f:
+            f.write(line)
+        self._hash.update(line)
 
     # ----------------------------------------------------------------- checkpoints
     def save_checkpoint(self, obj: Any) -> None:
@@ -188,7 +214,8 @@ class RunContext:
         if self._metrics_path.exists():  # the rows a checkpoint refers to reach the disk first
             with open(self._metrics_path, "rb") as f:
                 os.fsync(f.fileno())
-        payload = {"format": _CHECKPOINT_FORMAT, "metrics_rows": self._rows, "state": obj}
+        payload = {"format": _CHECKPOINT_FORMAT, "metrics_rows": self._rows,
+                   "metrics_sha256": self._hash.hexdigest(), "state": obj}
         store.atomic_write_bytes(self._ckpt_path, pickle.dumps(payload, pickle.HIGHEST_PROTOCOL))
 
     def load_checkpoint(self) -> Any | None:
@@ -198,6 +225,18 @@ class RunContext:
         except FileNotFoundError:
             return None
         if not self._synced:
+            damage = self._metrics_damage(payload)
+            if damage is not None:  # the checkpoint's rows are lost: start the run over
+                found, what = damage
+                expected = int(payload["metrics_rows"])
+                message = (f"{self._metrics_path} {what} but the checkpoint expects "
+                           f"{expected}; recomputing the run from the start")
+                store.append_event(self.run_dir, "metrics_damaged", action="recompute",
+                                   expected_rows=expected, found_rows=found, reason=what)
+                print(f"[{self.run_id}] warning: {message}", file=sys.stderr, flush=True)
+                self._keep_rows = None
+                self._sync()
+                return None
             self._keep_rows = int(payload["metrics_rows"])
             self._sync()
         self.resumed = True

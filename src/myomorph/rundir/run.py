@@ -141,7 +141,8 @@ def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = 
                             f"{type(result).__name__}, not a dict")
         store.atomic_write_json(run_dir / store.RESULT, result)
         wall = time.monotonic() - t0
-        store.append_event(run_dir, "done", invocation=invocation, wall_s=wall)
+        store.append_event(run_dir, "done", invocation=invocation, wall_s=wall,
+                           metrics_rows=ctx.metrics_rows)
         return {"status": "done", "result": result, "wall_s": wall}
     except Exception as exc:
         wall = time.monotonic() - t0
