@@ -74,3 +74,92 @@ def test_report_flags_runs_whose_metrics_are_not_contiguous(tmp_path):
     page = report(res.dir).read_text()
     assert "not contiguous" in page and bad.name in page and ok.name not in page.split(
         "not contiguous")[1].split("\n\n")[0]
+
+
+TWO = """
+name = "two"
+learner = "toy-cmaes"
+seeds = [1, 2]
+[base]
+function = "sphere"
+dim = 2
+generations = 3
+"""
+
+
+def _chattr(path, flag):
+    import shutil
+    import subprocess
+
+    if shutil.which("chattr") is None:
+        return False
+    return subprocess.run(["chattr", flag, str(path)], capture_output=True).returncode == 0
+
+
+@pytest.mark.parametrize("backend", ["serial", "process"])
+def test_an_unwritable_run_directory_does_not_abort_the_sweep(tmp_path, backend, capsys):
+    from myomorph.experiments import load_spec
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(TWO)
+    blocked_id = load_spec(spec).expand()[0].run_id
+    blocked = tmp_path / "out" / "two" / blocked_id
+    blocked.mkdir(parents=True)
+    if not _chattr(blocked, "+i"):
+        pytest.skip("chattr +i is not available here")
+    try:
+        res = run_spec(spec, tmp_path / "out", backend=backend, workers=2)
+    finally:
+        _chattr(blocked, "-i")
+    status = {r.run_id: r.status for r in res.runs}
+    assert status[blocked_id] == "failed" and list(status.values()).count("done") == 1
+    err = capsys.readouterr().err
+    assert blocked_id in err and "cannot be written" in err
+    events = read_events(res.dir)  # the sweep's own events.jsonl
+    assert [e["run_id"] for e in events if e["event"] == "run_unwritable"] == [blocked_id]
+    sweep = json.loads((res.dir / "sweep.json").read_text())
+    entry = next(r for r in sweep["runs"] if r["run_id"] == blocked_id)
+    assert entry["status"] == "failed" and "cannot be written" in entry["error"]
+    assert not list(blocked.iterdir())
+
+
+def test_failing_writes_of_a_run_are_recorded_in_the_sweep_and_the_sweep_goes_on(
+        tmp_path, monkeypatch, capsys):
+    from myomorph.experiments import load_spec
+    from myomorph.rundir import store as rstore
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(TWO)
+    blocked_id = load_spec(spec).expand()[1].run_id
+    real = rstore.atomic_write_bytes
+
+    def full_disk(path, data):
+        if blocked_id in str(path):
+            raise OSError(28, "No space left on device", str(path))
+        return real(path, data)
+
+    monkeypatch.setattr(rstore, "atomic_write_bytes", full_disk)
+    res = run_spec(spec, tmp_path / "out", backend="serial")
+    status = {r.run_id: r.status for r in res.runs}
+    assert status[blocked_id] == "failed" and list(status.values()).count("done") == 1
+    assert "No space left" in capsys.readouterr().err
+    assert [e["run_id"] for e in read_events(res.dir) if e["event"] == "run_unwritable"] == [
+        blocked_id]
+
+
+def test_a_failed_atomic_write_leaves_no_temporary_file(tmp_path, monkeypatch):
+    import os
+
+    from myomorph.rundir import store as rstore
+
+    (tmp_path / "x.json").write_text("old")
+
+    def no_space(fd):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", no_space)
+    with pytest.raises(OSError, match="No space"):
+        rstore.atomic_write_bytes(tmp_path / "x.json", b"new")
+    monkeypatch.undo()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.json"]
+    assert (tmp_path / "x.json").read_text() == "old"

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Callable
 
 from myomorph.rundir import RunContext, RunLocked, run_in_dir, store
-from myomorph.rundir.run import error_info
+from myomorph.rundir.run import UNRECORDED, error_info
 
 from .backends import BACKENDS, WorkerDied, make_backend
 from .learners import get_learner, learner_report_defaults
@@ -84,7 +84,6 @@ def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str) -> d
     directory is written by ``myomorph.rundir.run_in_dir``.
     """
     run_dir = Path(sweep_dir) / record["run_id"]
-    run_dir.mkdir(parents=True, exist_ok=True)
     out = {"run_id": record["run_id"]}
     if (run_dir / store.RESULT).exists():
         return {**out, "status": "skipped"}
@@ -94,7 +93,10 @@ def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str) -> d
     except RunLocked:
         return {**out, "status": "running"}
     except Exception as exc:  # recorded in error.json and events.jsonl by run_in_dir
-        return {**out, "status": "failed", "error": _describe(exc)}
+        failed = {**out, "status": "failed", "error": _describe(exc)}
+        if getattr(exc, UNRECORDED, None):  # ... unless the directory cannot be written
+            failed[UNRECORDED] = getattr(exc, UNRECORDED)
+        return failed
     if done["status"] == "skipped":  # finished by another runner meanwhile
         return {**out, "status": "skipped"}
     return {**out, "status": "done", "wall_s": done["wall_s"]}
@@ -128,8 +130,12 @@ def sweep_statuses(runs: list[RunSpec], sweep_dir: Path) -> list[RunStatus]:
 
 
 def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
-                 report: dict) -> SweepResult:
-    result = SweepResult(spec.sweep_name(quick), sweep_dir, quick, sweep_statuses(runs, sweep_dir))
+                 report: dict, unwritable: dict[str, str] | None = None) -> SweepResult:
+    statuses = sweep_statuses(runs, sweep_dir)
+    for st in statuses:  # failures their own directories could not record
+        if unwritable and st.run_id in unwritable and st.status != "done":
+            st.status, st.error = "failed", unwritable[st.run_id]
+    result = SweepResult(spec.sweep_name(quick), sweep_dir, quick, statuses)
     store.atomic_write_json(sweep_dir / "sweep.json", {
         "name": result.name, "spec": spec.name, "description": spec.description,
         "learner": spec.learner, "quick": quick, "axes": list(spec.grid),
@@ -142,10 +148,30 @@ def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
 
 def _record_driver_error(run_dir: Path, exc: BaseException, invocation: str) -> dict:
     """Record a failure the run could not record itself (its process died)."""
-    run_dir.mkdir(parents=True, exist_ok=True)
-    store.atomic_write_json(run_dir / store.ERROR, error_info(exc, recorded_by="driver"))
-    store.append_event(run_dir, "failed", invocation=invocation, error=_describe(exc))
-    return {"status": "failed", "error": _describe(exc)}
+    out = {"run_id": run_dir.name, "status": "failed", "error": _describe(exc)}
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        store.atomic_write_json(run_dir / store.ERROR, error_info(exc, recorded_by="driver"))
+        store.append_event(run_dir, "failed", invocation=invocation, error=_describe(exc))
+    except OSError as write_error:
+        out[UNRECORDED] = f"the run directory cannot be written ({_describe(write_error)})"
+    return out
+
+
+def _record_in_sweep(sweep_dir: Path, outcome: dict, invocation: str,
+                     log: Callable[[str], None]) -> str:
+    """A run failed and its directory cannot be written: record it in the sweep's events."""
+    why = f"{outcome['error']}; {outcome[UNRECORDED]}"
+    where = sweep_dir / store.EVENTS
+    try:
+        store.append_event(sweep_dir, "run_unwritable", run_id=outcome["run_id"],
+                           invocation=invocation, error=outcome["error"],
+                           reason=outcome[UNRECORDED])
+    except OSError as exc:
+        where = f"nowhere on disk ({_describe(exc)})"
+    log(f"warning: run {outcome['run_id']} failed and its directory cannot be written "
+        f"({outcome[UNRECORDED]}); recorded in {where}; the sweep goes on")
+    return why
 
 
 def _log_to_stderr(msg: str) -> None:
@@ -190,6 +216,7 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
     invocation = uuid.uuid4().hex
     tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation) for st in todo]
     finished, last_write, max_rounds = 0, time.monotonic(), len(tasks)
+    unwritable: dict[str, str] = {}  # run id -> its failure, where its directory cannot hold it
     try:
         backend_cm = make_backend(backend, workers, address) if tasks else contextlib.nullcontext()
         with backend_cm as be:
@@ -205,15 +232,18 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
                             retry.append(task)  # never started, or stopped cleanly: resubmit
                             continue
                         outcome = _record_driver_error(run_dir, outcome, invocation)
+                    if outcome.get(UNRECORDED):
+                        unwritable[run_dir.name] = _record_in_sweep(sweep_dir, outcome,
+                                                                    invocation, log)
                     finished += 1
                     note = outcome.get("error") or (f"{outcome['wall_s']:.1f} s"
                                                     if "wall_s" in outcome else "")
                     log(f"[{finished}/{len(todo)}] {run_dir.name}: {outcome['status']} {note}")
                     if time.monotonic() - last_write > 1.0:
-                        _write_sweep(spec, sweep_dir, quick, runs, report)
+                        _write_sweep(spec, sweep_dir, quick, runs, report, unwritable)
                         last_write = time.monotonic()
                 tasks = retry
     finally:
-        result = _write_sweep(spec, sweep_dir, quick, runs, report)
+        result = _write_sweep(spec, sweep_dir, quick, runs, report, unwritable)
     log(str(result))
     return result

@@ -25,6 +25,20 @@ class RunLocked(RuntimeError):
     """Another live process holds the run directory's lock."""
 
 
+UNRECORDED = "unrecorded"
+"""Attribute set on an exception whose failure could not be written into the run directory
+(its value says why); the caller must record the failure elsewhere."""
+
+
+def _record_failure(run_dir: Path, exc: BaseException, invocation: str, wall: float) -> None:
+    try:
+        store.atomic_write_json(run_dir / store.ERROR, error_info(exc, wall_s=wall))
+        store.append_event(run_dir, "failed", invocation=invocation, wall_s=wall,
+                           error=_describe(exc))
+    except OSError as write_error:
+        setattr(exc, UNRECORDED, f"the run directory cannot be written ({_describe(write_error)})")
+
+
 def _describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
@@ -108,12 +122,18 @@ def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = 
         RunLocked: another live process computes this run.
         ValueError: ``config.json`` describes another run.
         Exception: whatever ``fn`` raised, after recording ``error.json`` and a ``failed``
-            event.
+            event. When those cannot be written (or the directory cannot be made or locked),
+            the exception carries the reason in its ``unrecorded`` attribute.
     """
     run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
     lock = store.RunLock(run_dir)
-    if not lock.acquire():
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        acquired = lock.acquire()
+    except OSError as exc:
+        setattr(exc, UNRECORDED, f"the run directory cannot be written ({_describe(exc)})")
+        raise
+    if not acquired:
         raise RunLocked(f"{run_dir} is being computed by {_lock_holder(run_dir)}; wait for it "
                         "to finish or stop it")
     t0 = time.monotonic()
@@ -145,10 +165,7 @@ def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = 
                            metrics_rows=ctx.metrics_rows)
         return {"status": "done", "result": result, "wall_s": wall}
     except Exception as exc:
-        wall = time.monotonic() - t0
-        store.atomic_write_json(run_dir / store.ERROR, error_info(exc, wall_s=wall))
-        store.append_event(run_dir, "failed", invocation=invocation, wall_s=wall,
-                           error=_describe(exc))
+        _record_failure(run_dir, exc, invocation, time.monotonic() - t0)
         raise
     except BaseException as exc:  # Ctrl-C, SIGTERM in a pool worker: resumable, not failed
         store.append_event(run_dir, "interrupted", invocation=invocation,

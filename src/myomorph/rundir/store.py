@@ -7,6 +7,7 @@ Layout of a sweep directory ``OUT/<spec name>[-quick]/``::
 
     spec.toml          copy of the spec that was run (the last invocation's)
     sweep.json         sweep summary: every run of the spec and its status
+    events.jsonl       sweep events: runs whose failure their own directory could not hold
     <run id>/
         config.json    the run: learner, seed, grid cell, resolved learner config
         versions.json  python, platform, package versions, myomorph source and git commit
@@ -87,14 +88,25 @@ def _fsync_dir(path: Path) -> None:
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file beside ``path``, fsync it, then ``os.replace``."""
+    """Write ``data`` to a temporary file beside ``path``, fsync it, then ``os.replace``.
+
+    A reader sees the old file or the new one, never a part; a failed write removes its
+    temporary file and raises.
+    """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # a full disk, a read-only directory, a kill: leave no temp file
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
     _fsync_dir(path.parent)
 
 
