@@ -163,3 +163,80 @@ def test_a_failed_atomic_write_leaves_no_temporary_file(tmp_path, monkeypatch):
     monkeypatch.undo()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.json"]
     assert (tmp_path / "x.json").read_text() == "old"
+
+
+def _one_run(tmp_path, text=SPEC):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(text)
+    res = run_spec(spec, tmp_path / "out", backend="serial", log=None)
+    assert res.ok
+    return spec, res.runs[0].dir
+
+
+def test_a_truncated_checkpoint_names_the_file_and_the_way_out(tmp_path):
+    spec, run_dir = _one_run(tmp_path)
+    good = (run_dir / "result.json").read_text()
+    (run_dir / "result.json").unlink()  # interrupted
+    ckpt = run_dir / "checkpoint.pkl"
+    ckpt.write_bytes(ckpt.read_bytes()[:100])
+    res = run_spec(spec, tmp_path / "out", backend="serial", log=None)
+    error = res.runs[0].error
+    assert res.runs[0].status == "failed"
+    assert "checkpoint.pkl" in error and "truncated or corrupt" in error
+    assert f"--restart-run {run_dir.name}" in error
+    again = run_spec(spec, tmp_path / "out", backend="serial", log=None,
+                     restart_runs=[run_dir.name])
+    assert again.ok and (run_dir / "result.json").read_text() == good
+
+
+def test_a_corrupt_result_does_not_count_as_done_and_is_recomputed(tmp_path):
+    from myomorph.experiments.store import run_status
+
+    spec, run_dir = _one_run(tmp_path)
+    good = json.loads((run_dir / "result.json").read_text())
+    (run_dir / "result.json").write_text('{"best_cost": 0.1')  # torn
+    assert run_status(run_dir) != "done"
+    res = run_spec(spec, tmp_path / "out", backend="serial", log=None)
+    assert res.ok and json.loads((run_dir / "result.json").read_text()) == good
+    assert "result_corrupt" in [e["event"] for e in read_events(run_dir)]
+
+
+@pytest.mark.parametrize("name", ["config.json", "versions.json"])
+def test_a_corrupt_run_record_names_the_file(tmp_path, name):
+    spec, run_dir = _one_run(tmp_path)
+    (run_dir / "result.json").unlink()
+    (run_dir / name).write_text("{\x00")
+    res = run_spec(spec, tmp_path / "out", backend="serial", log=None)
+    if name == "versions.json":  # informational: rewritten, the run goes on
+        assert res.ok and json.loads((run_dir / name).read_text())["python"]
+        return
+    assert res.runs[0].status == "failed"
+    assert name in res.runs[0].error and "--restart-run" in res.runs[0].error
+    assert run_spec(spec, tmp_path / "out", backend="serial", log=None,
+                    restart_runs=[run_dir.name]).ok
+
+
+def test_a_corrupt_sweep_json_names_the_file_in_the_report(tmp_path):
+    from myomorph.cli import main
+
+    spec, run_dir = _one_run(tmp_path)
+    (run_dir.parent / "sweep.json").write_text("[1, 2")
+    with pytest.raises(ValueError, match="sweep.json.*corrupt"):
+        from myomorph.report import report
+        report(run_dir.parent)
+    assert main(["report", str(run_dir.parent)]) == 2
+
+
+def test_a_truncated_mpo_checkpoint_names_the_file(tmp_path):
+    from myomorph.rl import MPOConfig, load_policy, train
+
+    tiny = dict(parallel=1, sequential=1, actor_sizes=[8], critic_sizes=[8],
+                steps_before_batches=50, steps_between_batches=50, batch_iterations=1,
+                batch_size=8, buffer_size=1000, num_samples=2, critic_num_samples=2)
+    train("Pendulum-v1", MPOConfig.from_dict(tiny), steps=100, out_dir=tmp_path,
+          test_episodes=0, epoch_steps=100, verbose=False)
+    ckpt = tmp_path / "checkpoint.pkl"
+    ckpt.write_bytes(ckpt.read_bytes()[:-50])
+    with pytest.raises(ValueError, match="checkpoint.pkl.*truncated or corrupt"):
+        train("Pendulum-v1", MPOConfig.from_dict(tiny), steps=200, out_dir=tmp_path,
+              test_episodes=0, epoch_steps=100, verbose=False)

@@ -33,7 +33,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         result = run_spec(args.spec, Path(args.out), quick=args.quick, backend=args.backend,
                           workers=args.workers, address=args.address,
-                          retry_failed=not args.skip_failed)
+                          retry_failed=not args.skip_failed,
+                          restart_runs=args.restart_run or ())
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -75,6 +76,9 @@ def add_cli(subparsers) -> None:
                      help="Ray cluster address (default: start a local cluster)")
     run.add_argument("--skip-failed", action="store_true",
                      help="leave previously failed runs failed instead of retrying them")
+    run.add_argument("--restart-run", action="append", metavar="ID",
+                     help="compute this run again from the start (its result, checkpoint and "
+                          "metrics are discarded); repeatable")
     run.set_defaults(func=_cmd_run)
 
     rep = subparsers.add_parser("report", help="figures and report.md from a sweep directory",

@@ -77,19 +77,21 @@ def _learner_of(record: dict):
     return call
 
 
-def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str) -> dict:
+def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str,
+                restart: bool = False) -> dict:
     """Compute one run in this process (any backend calls this). Never raises an Exception.
 
     Returns ``{"run_id", "status": "done"|"failed"|"running"|"skipped", ...}``. The run
-    directory is written by ``myomorph.rundir.run_in_dir``.
+    directory is written by ``myomorph.rundir.run_in_dir``; ``restart`` discards its result,
+    checkpoint and metrics first.
     """
     run_dir = Path(sweep_dir) / record["run_id"]
     out = {"run_id": record["run_id"]}
-    if (run_dir / store.RESULT).exists():
+    if not restart and store.has_result(run_dir):
         return {**out, "status": "skipped"}
     try:
         done = run_in_dir(run_dir, record, _learner_of(record), quick=quick,
-                          invocation=invocation)
+                          invocation=invocation, restart=restart)
     except RunLocked:
         return {**out, "status": "running"}
     except Exception as exc:  # recorded in error.json and events.jsonl by run_in_dir
@@ -123,8 +125,11 @@ def sweep_statuses(runs: list[RunSpec], sweep_dir: Path) -> list[RunStatus]:
         status = store.run_status(run_dir)
         error = None
         if status == "failed":
-            info = store.read_json(run_dir / store.ERROR, {})
-            error = f"{info.get('type')}: {info.get('message')}"
+            try:
+                info = store.read_json(run_dir / store.ERROR, {})
+                error = f"{info.get('type')}: {info.get('message')}"
+            except store.CorruptFile as exc:
+                error = str(exc)
         out.append(RunStatus(run.run_id, run.cell, run.seed, status, run_dir, error))
     return out
 
@@ -180,8 +185,8 @@ def _log_to_stderr(msg: str) -> None:
 
 def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
              backend: str = "process", workers: int | None = None, address: str | None = None,
-             *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr
-             ) -> SweepResult:
+             *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr,
+             restart_runs: list[str] | tuple[str, ...] = ()) -> SweepResult:
     """Run (or continue) a sweep into ``OUT/<spec name>[-quick]/`` and return its status.
 
     Args:
@@ -193,6 +198,8 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
         address: Ray cluster address (``ray.init(address=...)``); None starts a local one
             unless Ray is already initialised.
         retry_failed: recompute runs that failed before (default); False leaves them failed.
+        restart_runs: ids of runs to compute again from the start (their result, checkpoint
+            and metrics are discarded first), e.g. one whose checkpoint is corrupt.
         log: where progress lines go (None: silent).
     """
     if backend not in BACKENDS:
@@ -205,16 +212,22 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
     sweep_dir.mkdir(parents=True, exist_ok=True)
     store.atomic_write_bytes(sweep_dir / "spec.toml", spec.text.encode())
     by_id = {r.run_id: r for r in runs}
+    restart = set(restart_runs)
+    unknown = sorted(restart - set(by_id))
+    if unknown:
+        raise ValueError(f"--restart-run: no run {', '.join(unknown)} in {spec.sweep_name(quick)}"
+                         f" (its runs: {', '.join(sorted(by_id))})")
     skip = {"done", "running"} | (set() if retry_failed else {"failed"})
     statuses = sweep_statuses(runs, sweep_dir)
-    todo = [st for st in statuses if st.status not in skip]
+    todo = [st for st in statuses if st.status not in skip or st.run_id in restart]
     found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses)
                       .counts.items() if n)
     log(f"{spec.sweep_name(quick)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
         f"skipped, {len(todo)} to compute on {backend} -> {sweep_dir}")
     _write_sweep(spec, sweep_dir, quick, runs, report)
     invocation = uuid.uuid4().hex
-    tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation) for st in todo]
+    tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation, st.run_id in restart)
+             for st in todo]
     finished, last_write, max_rounds = 0, time.monotonic(), len(tasks)
     unwritable: dict[str, str] = {}  # run id -> its failure, where its directory cannot hold it
     try:

@@ -170,9 +170,15 @@ class SweepData:
 
 def _run_data(run_dir: Path, run_id: str, seed: int, cell: dict) -> RunData:
     status = store.run_status(run_dir)
+    error = None
+    if status == "failed":
+        try:
+            error = store.read_json(run_dir / store.ERROR)
+        except store.CorruptFile as exc:
+            error = {"type": "CorruptFile", "message": str(exc)}
     return RunData(run_id, run_dir, seed, cell, status,
                    result=store.read_json(run_dir / store.RESULT) if status == "done" else None,
-                   error=store.read_json(run_dir / store.ERROR) if status == "failed" else None)
+                   error=error)
 
 
 def load_sweep(sweep_dir: Path) -> SweepData:

@@ -46,13 +46,21 @@ def seed_sequence(root_seed: int, stream: Stream = "default") -> np.random.SeedS
 def read_checkpoint(path: str | Path) -> dict:
     """The payload of a checkpoint file, read without touching the run directory.
 
-    Returns ``{"format", "metrics_rows", "state"}``. A checkpoint is a pickle: load only
+    Returns ``{"format", "metrics_rows", "metrics_sha256", "state"}``; raises
+    ``store.CorruptFile`` (naming the file and what to do) for a truncated or foreign file. A checkpoint is a pickle: load only
     your own runs' checkpoints (a shared policy reads ``policy`` files instead).
     """
     path = Path(path)
-    payload = pickle.loads(path.read_bytes())
+    data = path.read_bytes()
+    try:
+        payload = pickle.loads(data)
+    except Exception as exc:  # noqa: BLE001 - a torn pickle raises many kinds of error
+        raise store.CorruptFile(f"{path}: truncated or corrupt checkpoint ({len(data)} bytes; "
+                                f"{type(exc).__name__}: {exc}); "
+                                f"{store.recovery_advice(path)}") from exc
     if not isinstance(payload, dict) or payload.get("format") != _CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: not a myomorph checkpoint")
+        raise store.CorruptFile(f"{path}: not a myomorph checkpoint; "
+                                f"{store.recovery_advice(path)}")
     return payload
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+import sys
 import time
 import traceback
 from pathlib import Path
@@ -89,7 +90,7 @@ def write_record(run_dir: Path, record: dict, extendable: tuple[str, ...] = ()) 
         return changes
     raise ValueError(f"{path} describes another run than {record['run_id']}: it holds a run "
                      f"with other settings (differing: {', '.join(differ)}); use another "
-                     "directory, or delete this one to start over")
+                     f"directory, or {store.recovery_advice(path)}")
 
 
 def _clear(run_dir: Path) -> None:
@@ -142,13 +143,25 @@ def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = 
             _clear(run_dir)
         if extendable:
             write_record(run_dir, record, extendable)
-        if (run_dir / store.RESULT).exists():
+        if (run_dir / store.RESULT).exists() and not store.has_result(run_dir):
+            os.replace(run_dir / store.RESULT, run_dir / "result.corrupt.json")
+            store.append_event(run_dir, "result_corrupt", action="resume",
+                               moved_to="result.corrupt.json")
+            print(f"[{record['run_id']}] warning: {run_dir / store.RESULT} is corrupt (moved to "
+                  "result.corrupt.json); the run resumes from its checkpoint",
+                  file=sys.stderr, flush=True)
+        if store.has_result(run_dir):
             return {"status": "skipped", "result": store.read_json(run_dir / store.RESULT),
                     "wall_s": 0.0}
         write_record(run_dir, record)
-        if not (run_dir / store.VERSIONS).exists():
+        try:
+            stored_versions = store.read_json(run_dir / store.VERSIONS)
+        except store.CorruptFile:
+            store.append_event(run_dir, "versions_corrupt", action="rewrite")
+            stored_versions = None
+        if stored_versions is None:
             store.atomic_write_json(run_dir / store.VERSIONS, store.versions())
-        elif store.read_json(run_dir / store.VERSIONS) != store.to_jsonable(store.versions()):
+        elif stored_versions != store.to_jsonable(store.versions()):
             store.append_event(run_dir, "versions_changed", now=store.versions())
         if (run_dir / store.ERROR).exists():
             os.replace(run_dir / store.ERROR, run_dir / "error.prev.json")

@@ -49,8 +49,9 @@ LOCK = "lock"
 
 __all__ = [
     "CHECKPOINT", "CONFIG", "ERROR", "EVENTS", "LOCK", "METRICS", "RESULT", "STATUSES", "VERSIONS",
-    "RunLock", "append_event", "atomic_write_bytes", "atomic_write_json", "is_locked",
-    "read_events", "read_json", "run_status", "to_jsonable", "versions",
+    "CorruptFile", "RunLock", "append_event", "atomic_write_bytes", "atomic_write_json",
+    "has_result", "is_locked", "read_events", "read_json", "recovery_advice", "run_status",
+    "to_jsonable", "versions",
 ]
 
 #: Statuses a run can have, derived from its directory.
@@ -116,11 +117,47 @@ def atomic_write_json(path: Path, obj: Any) -> None:
     atomic_write_bytes(path, text.encode())
 
 
+class CorruptFile(ValueError):
+    """A run-directory file that cannot be read back; the message names it and what to do."""
+
+
+def recovery_advice(path: Path) -> str:
+    """What to do about a damaged file of a run directory (or of a sweep directory)."""
+    path = Path(path)
+    if path.name == "sweep.json":
+        return ("the next `myomorph run` of its spec rewrites it; or delete it to report every "
+                "run directory found there")
+    run_dir = path.parent
+    if (run_dir.parent / "sweep.json").exists():
+        return (f"rerun the sweep with `--restart-run {run_dir.name}`, or delete {run_dir}, to "
+                "compute this run again from the start")
+    return f"delete {run_dir} (or use another directory) to compute this run again from the start"
+
+
 def read_json(path: Path, default: Any = None) -> Any:
+    """The JSON in ``path``, or ``default`` when there is no such file.
+
+    Raises:
+        CorruptFile: the file is not valid JSON (torn, truncated, edited); the message names
+            it and says what to do.
+    """
     try:
-        return json.loads(Path(path).read_text())
+        text = Path(path).read_bytes().decode()
+        return json.loads(text)
     except FileNotFoundError:
         return default
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise CorruptFile(f"{path}: corrupt JSON ({exc}); {recovery_advice(path)}") from exc
+
+
+def has_result(run_dir: Path) -> bool:
+    """Whether the run finished: its ``result.json`` exists and holds a JSON object."""
+    try:
+        return isinstance(json.loads((Path(run_dir) / RESULT).read_bytes().decode()), dict)
+    except FileNotFoundError:
+        return False
+    except (ValueError, UnicodeDecodeError):
+        return False
 
 
 def append_event(run_dir: Path, event: str, **fields: Any) -> None:
@@ -195,7 +232,7 @@ def is_locked(run_dir: Path) -> bool:
 def run_status(run_dir: Path) -> str:
     """``done`` | ``running`` | ``failed`` | ``partial`` (interrupted, resumable) | ``pending``."""
     run_dir = Path(run_dir)
-    if (run_dir / RESULT).exists():
+    if has_result(run_dir):  # a corrupt result.json does not count
         return "done"
     if is_locked(run_dir):
         return "running"
