@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError) as err:
-        print(f"myomorph: error: {err}", file=sys.stderr)
+        print(f"myomorph: error: {' '.join(str(err).split())}", file=sys.stderr)  # one line
         return 2
 
 

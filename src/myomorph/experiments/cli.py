@@ -30,6 +30,9 @@ __all__ = ["add_cli", "main", "report", "run_spec"]
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        print(f"error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
     try:
         result = run_spec(args.spec, Path(args.out), quick=args.quick, backend=args.backend,
                           workers=args.workers, address=args.address,

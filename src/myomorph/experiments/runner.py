@@ -204,6 +204,9 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ValueError(f"workers must be a positive int or None, got {workers!r}")
     log = log or (lambda msg: None)
     spec = load_spec(spec)
     runs = spec.expand(quick)

@@ -3,28 +3,92 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 from pathlib import Path
+
+
+def _user_error(flag: str, exc: Exception) -> ValueError:
+    message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+    return ValueError(f"{flag}: {message}")
+
+
+def _check_env(env_id: str, env_kwargs: dict) -> None:
+    """An unknown id or bad kwargs is a one-line error before anything is written."""
+    import difflib
+
+    import gymnasium as gym
+
+    from myomorph.rl.envs import make_env
+
+    if env_id not in gym.registry:
+        close = difflib.get_close_matches(env_id, list(gym.registry), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ValueError(f"unknown env id {env_id!r}{hint} (`myomorph envs` lists the "
+                         "myomorph envs)")
+    try:
+        make_env(env_id, env_kwargs).close()
+    except Exception as exc:  # noqa: BLE001 - whatever the env rejects, say so in one line
+        raise ValueError(f"--env-kwargs {json.dumps(env_kwargs)}: cannot make {env_id} "
+                         f"({type(exc).__name__}: {exc})") from exc
+
+
+def _check_out(out: str) -> Path:
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"--out {out}: is a file, not a directory")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"--out {out}: {parent} is a file, not a directory")
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"--out {out}: cannot write in {parent}")
+    return path
 
 
 def _train(args) -> int:
     import myomorph  # noqa: F401  (registers the envs)
     from myomorph.rl.config import MPOConfig, TrainSchedule
     from myomorph.rl.trainer import train
+    from myomorph.rundir import RunLocked
+    from myomorph.rundir.run import UNRECORDED
 
     if args.agent != "mpo":
-        raise ValueError(f"unknown agent {args.agent!r}; available: mpo")
-    if args.steps is not None and args.steps <= 0:
-        raise ValueError(f"--steps must be positive, got {args.steps}")
+        raise ValueError(f"--agent: unknown agent {args.agent!r}; available: mpo")
     given = dict(steps=args.steps, epoch_steps=args.epoch_steps, test_episodes=args.test_episodes)
-    schedule = TrainSchedule.from_dict({k: v for k, v in given.items() if v is not None})
-    config = MPOConfig.from_toml(args.config) if args.config else MPOConfig()
-    env_kwargs = json.loads(args.env_kwargs) if args.env_kwargs else {}
-    result = train(args.env_id, config, seed=args.seed, out_dir=args.out, env_kwargs=env_kwargs,
-                   verbose=True, **schedule.to_dict())
-    print(f"final test return {result['test_return_mean']:.3f} +- {result['test_return_std']:.3f} "
-          f"after {result['steps']} steps ({result['wall_time']:.0f} s); run in {args.out}")
+    try:
+        schedule = TrainSchedule.from_dict({k: v for k, v in given.items() if v is not None})
+    except (KeyError, TypeError, ValueError) as exc:
+        raise _user_error("--steps/--epoch-steps/--test-episodes", exc) from exc
+    try:
+        config = MPOConfig.from_toml(args.config) if args.config else MPOConfig()
+    except OSError as exc:
+        raise _user_error(f"--config {args.config}", exc) from exc
+    except (KeyError, TypeError, ValueError) as exc:
+        raise _user_error(f"--config {args.config}", exc) from exc
+    try:
+        env_kwargs = json.loads(args.env_kwargs) if args.env_kwargs else {}
+    except ValueError as exc:
+        raise _user_error("--env-kwargs", ValueError(f"not JSON ({exc})")) from exc
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"--env-kwargs: need a JSON object, got {args.env_kwargs}")
+    _check_env(args.env_id, env_kwargs)
+    out = _check_out(args.out)
+    try:
+        result = train(args.env_id, config, seed=args.seed, out_dir=out, env_kwargs=env_kwargs,
+                       verbose=True, **schedule.to_dict())
+    except RunLocked as exc:
+        raise ValueError(str(exc)) from exc
+    except OSError as exc:
+        if getattr(exc, UNRECORDED, None):  # the directory could not be made or locked
+            raise _user_error(f"--out {args.out}", exc) from exc
+        raise
+    mean, std = result["test_return_mean"], result["test_return_std"]
+    score = f"{mean:.3f} +- {std:.3f}" if mean is not None else "- (no test episodes)"
+    print(f"final test return {score} after {result['steps']} steps "
+          f"({result['wall_time']:.0f} s); run in {args.out}")
     return 0
 
 

@@ -24,6 +24,7 @@ logs (apart from the timing columns) and identical weights, provided N/2 is a mu
 from __future__ import annotations
 
 import functools
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,7 @@ from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig, TrainSchedule
 from myomorph.rl.envs import ActionRescaler, EnvSpec, flatten_packet, make_env, make_vector_env
 from myomorph.rl.logger import COLUMNS, progress_line, tensorboard_writer
-from myomorph.rundir import RunContext, run_in_dir, seed_sequence
+from myomorph.rundir import RunContext, run_in_dir, seed_sequence, store
 
 MAX_TEST_EPISODE_STEPS = 100_000
 
@@ -110,7 +111,8 @@ def train(env: EnvSpec, config: MPOConfig | dict | None = None,
             (``config.json``, ``versions.json``, ``events.jsonl``, ``metrics.csv``,
             ``checkpoint.pkl``, ``result.json``, ``lock``). A checkpoint there is resumed; a
             finished run is reported without training, or continued when ``steps`` grew.
-            None (and no ``run``) trains without writing anything.
+            A directory this call made is removed again if it fails before its first
+            checkpoint. None (and no ``run``) trains without writing anything.
         env_kwargs: keyword arguments for every env (training and test).
         test_episodes: deterministic test episodes at the end of every epoch.
         epoch_steps: environment steps per epoch (logging, testing, checkpointing unit).
@@ -147,8 +149,14 @@ def train(env: EnvSpec, config: MPOConfig | dict | None = None,
         return _train(env, config, schedule, ctx.seed, env_kwargs, ctx, resume, verbose,
                       vector_context)
 
-    return run_in_dir(out_dir, record, learner, extendable=("steps",),
-                      restart=not resume)["result"]
+    created = not out_dir.exists()
+    try:
+        return run_in_dir(out_dir, record, learner, extendable=("steps",),
+                          restart=not resume)["result"]
+    except BaseException:
+        if created and out_dir.is_dir() and not (out_dir / store.CHECKPOINT).exists():
+            shutil.rmtree(out_dir, ignore_errors=True)  # nothing computed: leave nothing behind
+        raise
 
 
 def _train(env: EnvSpec, config: MPOConfig, schedule: TrainSchedule, seed: int,
