@@ -230,3 +230,42 @@ def test_rl_does_not_import_the_runner():
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             assert not any(n.startswith("myomorph.experiments") for n in names), path
+
+
+class _Exploit:
+    """Unpickling this runs code (it touches a marker file)."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (Path.touch, (Path(self.marker),))
+
+
+@pytest.mark.filterwarnings("ignore:Detected pickle protocol")
+def test_policy_file_is_weights_only_and_gives_the_checkpoints_actions(tmp_path):
+    import pickle
+
+    from myomorph.rl.agent import MPOAgent
+    from myomorph.rl.policy_file import PolicyFileError
+
+    _train(tmp_path, 200)
+    ckpt = read_checkpoint(tmp_path / "checkpoint.pkl")["state"]
+    agent = MPOAgent(3, 1, MPOConfig.from_dict({**TINY, "buffer_size": 1, "parallel": 1,
+                                                "sequential": 1}), num_envs=1)
+    agent.load_state_dict({k: v for k, v in ckpt["agent"].items() if k != "replay"})
+    obs = np.random.default_rng(0).normal(size=(16, 3)).astype(np.float32)
+    (tmp_path / "checkpoint.pkl").unlink()  # load_policy reads policy.pt only
+    policy = load_policy(tmp_path)
+    np.testing.assert_array_equal(policy.agent.test_act(obs), agent.test_act(obs))
+    torch.load(tmp_path / "policy.pt", weights_only=True)  # loads without unpickling code
+    # a crafted file in its place is refused, its code never runs
+    marker = tmp_path / "pwned"
+    for write in (lambda p: p.write_bytes(pickle.dumps(_Exploit(marker))),
+                  lambda p: torch.save({"format": "myomorph-policy-1", "x": _Exploit(marker)}, p)):
+        write(tmp_path / "policy.pt")
+        with pytest.raises(PolicyFileError, match="refused"):
+            load_policy(tmp_path)
+        assert not marker.exists()
+    pickle.loads(pickle.dumps(_Exploit(marker)))  # (the exploit does work when unpickled)
+    assert marker.exists()

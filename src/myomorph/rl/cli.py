@@ -94,11 +94,11 @@ def _train(args) -> int:
 
 def _train_dir(run_dir: Path) -> Path:
     """A run directory of ``myomorph train`` or of the runner's ``mpo`` learner."""
-    from myomorph.rundir import store
+    from myomorph.rl.policy_file import POLICY
 
-    if (run_dir / store.CHECKPOINT).exists():
+    if (run_dir / POLICY).is_file():
         return run_dir
-    raise FileNotFoundError(f"{run_dir} holds no trained policy (no {store.CHECKPOINT})")
+    raise FileNotFoundError(f"{run_dir} holds no trained policy (no {POLICY})")
 
 
 def _play(args) -> int:

@@ -15,9 +15,9 @@ import numpy as np
 from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig
 from myomorph.rl.envs import ActionRescaler, EnvSpec, make_env
+from myomorph.rl.policy_file import POLICY, read_policy_file
 from myomorph.rl.trainer import int_seeds, run_test_episodes
 from myomorph.rundir import store
-from myomorph.rundir.context import read_checkpoint
 
 EVALUATION_STREAM = 3
 
@@ -46,24 +46,29 @@ class Policy:
 
 
 def load_policy(run_dir: str | Path) -> Policy:
-    """Restores the latest checkpointed policy of a run.
+    """Restores the latest policy of a run from its weights-only ``policy.pt``.
+
+    Only that file is read (with ``torch.load(weights_only=True)``), never the pickled
+    checkpoint, so a run directory from someone else runs no code here.
 
     Args:
         run_dir: a run directory of ``train``, ``myomorph train`` or the runner's ``mpo``.
 
     Returns:
         The deterministic policy.
+
+    Raises:
+        PolicyFileError: no policy file, or one that is refused (not weights-only).
     """
-    ckpt = read_checkpoint(Path(run_dir) / store.CHECKPOINT)["state"]
-    settings = ckpt["settings"]
-    spaces = ckpt["spaces"]
+    header, model, normalizer = read_policy_file(Path(run_dir) / POLICY)
+    settings = header["settings"]
     config = MPOConfig.from_dict(dict(settings["agent"], device="cpu", buffer_size=1,
                                       parallel=1, sequential=1))
-    agent = MPOAgent(spaces["obs_dim"], spaces["act_dim"], config, num_envs=1)
-    state = {k: v for k, v in ckpt["agent"].items() if k != "replay"}
-    agent.load_state_dict(state)
-    return Policy(agent, settings, np.asarray(spaces["action_low"]),
-                  np.asarray(spaces["action_high"]))
+    agent = MPOAgent(header["obs_dim"], header["act_dim"], config, num_envs=1)
+    agent.model.load_state_dict(model)
+    agent.obs_normalizer.load_state_dict(normalizer)
+    return Policy(agent, settings, np.asarray(header["action_low"], np.float64),
+                  np.asarray(header["action_high"], np.float64))
 
 
 def evaluate(run_dir: str | Path, episodes: int = 10, seed: int = 0,

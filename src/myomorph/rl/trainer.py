@@ -1,7 +1,8 @@
 """Training loop: vector envs, epochs with deterministic tests, metrics rows, exact resume.
 
 The run directory is written through ``myomorph.rundir`` (the service every learner uses):
-one ``metrics.csv`` row per epoch, ``checkpoint.pkl``, ``result.json``.
+one ``metrics.csv`` row per epoch, ``checkpoint.pkl`` (a pickle, for resuming), ``policy.pt``
+(weights only, safe to share; written with every checkpoint), ``result.json``.
 
 Exact resume. A checkpoint is written at the end of an epoch (after its test episodes and
 its log row). It holds the agent (networks, targets, optimisers, dual variables,
@@ -37,6 +38,7 @@ from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig, TrainSchedule
 from myomorph.rl.envs import ActionRescaler, EnvSpec, flatten_packet, make_env, make_vector_env
 from myomorph.rl.logger import COLUMNS, progress_line, tensorboard_writer
+from myomorph.rl.policy_file import POLICY, save_policy_file
 from myomorph.rundir import RunContext, run_in_dir, seed_sequence, store
 
 MAX_TEST_EPISODE_STEPS = 100_000
@@ -291,6 +293,7 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
                              env_states=(list(envs.call("get_state"))
                                          if mode == "pickle" else None))
                 run.save_checkpoint(state)
+                save_policy_file(run.run_dir / POLICY, agent, settings, spaces)
     finally:
         if tb is not None:
             tb.close()
