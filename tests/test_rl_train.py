@@ -269,3 +269,43 @@ def test_policy_file_is_weights_only_and_gives_the_checkpoints_actions(tmp_path)
         assert not marker.exists()
     pickle.loads(pickle.dumps(_Exploit(marker)))  # (the exploit does work when unpickled)
     assert marker.exists()
+
+
+def test_sigkilled_myomorph_train_resumes_to_the_uninterrupted_run(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    config = tmp_path / "agent.toml"
+    config.write_text("\n".join(f"{k} = {json.dumps(v)}" for k, v in TINY.items())
+                      + "\ntorch_threads = 1\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
+
+    def command(out):
+        return [sys.executable, "-m", "myomorph.cli", "train", ENV, "--config", str(config),
+                "--steps", "600", "--epoch-steps", "100", "--test-episodes", "1",
+                "--env-kwargs", json.dumps(SHORT), "--out", str(out)]
+
+    straight, killed = tmp_path / "straight", tmp_path / "killed"
+    assert subprocess.run(command(straight), env=env, capture_output=True,
+                          timeout=300).returncode == 0
+    for _ in range(2):  # killed twice, at different points of the run
+        proc = subprocess.Popen(command(killed), env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        log = killed / "metrics.csv"
+        start_rows = len(read_log(log)) if log.exists() else 0
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if log.exists() and len(read_log(log)) >= start_rows + 2:
+                break
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    assert not (killed / "result.json").exists()
+    assert subprocess.run(command(killed), env=env, capture_output=True,
+                          timeout=300).returncode == 0
+    rows_a, rows_b = read_log(straight / "metrics.csv"), read_log(killed / "metrics.csv")
+    assert len(rows_a) == 6 and _reproducible(rows_a) == _reproducible(rows_b)
+    _assert_same_state(_weights(straight), _weights(killed))
+    events = [e["event"] for e in map(json.loads, (killed / "events.jsonl").open())]
+    assert events.count("resume") >= 1 and events[-1] == "done"

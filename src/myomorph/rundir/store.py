@@ -13,7 +13,8 @@ Layout of a sweep directory ``OUT/<spec name>[-quick]/``::
         versions.json  python, platform, package versions, myomorph source and git commit
         events.jsonl   one line per attempt event (start, resume, done, failed, interrupted)
         metrics.csv    rows appended by ``RunContext.log_metrics``
-        checkpoint.pkl latest checkpoint (atomic replace)
+        checkpoint.pkl latest checkpoint (atomic replace; a pickle: for resuming your own runs)
+        policy.pt      MPO runs: the weights-only policy (play, load_policy; safe to share)
         result.json    written last, atomically: its presence marks the run as finished
         error.json     the last failure (type, message, traceback); removed on a retry
         lock           ``flock``-ed while a process computes the run (holder pid and host inside)
