@@ -32,6 +32,7 @@ import os
 import platform
 import socket
 import subprocess
+import sys
 import time
 from importlib import metadata
 from pathlib import Path
@@ -261,10 +262,9 @@ def versions() -> dict:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             pass
-    import myomorph
-
-    src = Path(myomorph.__file__).resolve().parent
-    out["myomorph"] = getattr(myomorph, "__version__", "unknown")
+    src = Path(__file__).resolve().parent.parent  # the myomorph package (not imported here:
+    # this module sits below every other layer; importing it has imported myomorph already)
+    out["myomorph"] = getattr(sys.modules.get("myomorph"), "__version__", "unknown")
     out["myomorph_path"] = str(src)
     out.update(_git_state(src))
     return out
