@@ -132,7 +132,7 @@ def test_unimportable_lazy_learner_names_it(monkeypatch):
 def test_table_entries_for_the_real_learners():
     assert LEARNERS["cmaes"] == "myomorph.experiments.adapters.cmaes:run_cmaes"
     assert LEARNERS["mpc"] == "myomorph.experiments.adapters.mpc:run_mpc"
-    assert LEARNERS["mpo"] == "myomorph.rl.learner:run_mpo"
+    assert LEARNERS["mpo"] == "myomorph.experiments.adapters.mpo:run_mpo"
     from myomorph.optim.config import MPCConfig, OCConfig
 
     assert get_learner("cmaes").config is OCConfig and get_learner("mpc").config is MPCConfig

@@ -30,10 +30,14 @@ __all__ = ["add_cli", "main", "report", "run_spec"]
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        print(f"error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
     try:
         result = run_spec(args.spec, Path(args.out), quick=args.quick, backend=args.backend,
                           workers=args.workers, address=args.address,
-                          retry_failed=not args.skip_failed)
+                          retry_failed=not args.skip_failed,
+                          restart_runs=args.restart_run or ())
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -75,6 +79,9 @@ def add_cli(subparsers) -> None:
                      help="Ray cluster address (default: start a local cluster)")
     run.add_argument("--skip-failed", action="store_true",
                      help="leave previously failed runs failed instead of retrying them")
+    run.add_argument("--restart-run", action="append", metavar="ID",
+                     help="compute this run again from the start (its result, checkpoint and "
+                          "metrics are discarded); repeatable")
     run.set_defaults(func=_cmd_run)
 
     rep = subparsers.add_parser("report", help="figures and report.md from a sweep directory",

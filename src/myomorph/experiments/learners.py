@@ -36,8 +36,7 @@ Learner = Callable[[dict, Any], dict]
 LEARNERS: dict[str, str] = {
     "cmaes": "myomorph.experiments.adapters.cmaes:run_cmaes",
     "mpc": "myomorph.experiments.adapters.mpc:run_mpc",
-    # removed when the mpo adapter moves: "myomorph.experiments.adapters.mpo:run_mpo"
-    "mpo": "myomorph.rl.learner:run_mpo",
+    "mpo": "myomorph.experiments.adapters.mpo:run_mpo",
     "toy-cmaes": "myomorph.experiments.toy:run_toy_cmaes",
 }
 

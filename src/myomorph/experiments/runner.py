@@ -17,20 +17,18 @@ computing a run dies (segfault, out of memory), the driver records ``error.json`
 from __future__ import annotations
 
 import contextlib
-import copy
 import hashlib
-import os
 import sys
 import time
-import traceback
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from . import store
+from myomorph.rundir import RunContext, RunLocked, run_in_dir, store
+from myomorph.rundir.run import UNRECORDED, error_info
+
 from .backends import BACKENDS, WorkerDied, make_backend
-from .context import RunContext
 from .learners import get_learner, learner_report_defaults
 from .spec import RunSpec, Spec, load_spec
 
@@ -73,67 +71,37 @@ def _describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
-def _error_info(exc: BaseException, **extra) -> dict:
-    return {"type": type(exc).__name__, "message": str(exc),
-            "traceback": "".join(traceback.format_exception(exc)), "time": time.time(), **extra}
+def _learner_of(record: dict):
+    def call(config: dict, run: RunContext) -> dict:
+        return get_learner(record["learner"])(config, run)
+    return call
 
 
-def _write_record(run_dir: Path, record: dict) -> None:
-    path = run_dir / store.CONFIG
-    old = store.read_json(path)
-    if old is None:
-        store.atomic_write_json(path, record)
-    elif old != store.to_jsonable(record):
-        raise RuntimeError(f"{path} describes another run than {record['run_id']}")
-
-
-def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str) -> dict:
+def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str,
+                restart: bool = False) -> dict:
     """Compute one run in this process (any backend calls this). Never raises an Exception.
 
-    Returns ``{"run_id", "status": "done"|"failed"|"running"|"skipped", ...}``.
+    Returns ``{"run_id", "status": "done"|"failed"|"running"|"skipped", ...}``. The run
+    directory is written by ``myomorph.rundir.run_in_dir``; ``restart`` discards its result,
+    checkpoint and metrics first.
     """
     run_dir = Path(sweep_dir) / record["run_id"]
-    run_dir.mkdir(parents=True, exist_ok=True)
     out = {"run_id": record["run_id"]}
-    if (run_dir / store.RESULT).exists():
+    if not restart and store.has_result(run_dir):
         return {**out, "status": "skipped"}
-    lock = store.RunLock(run_dir)
-    if not lock.acquire():
-        return {**out, "status": "running"}
-    t0 = time.monotonic()
     try:
-        if (run_dir / store.RESULT).exists():  # finished by another runner meanwhile
-            return {**out, "status": "skipped"}
-        _write_record(run_dir, record)
-        if not (run_dir / store.VERSIONS).exists():
-            store.atomic_write_json(run_dir / store.VERSIONS, store.versions())
-        elif store.read_json(run_dir / store.VERSIONS) != store.to_jsonable(store.versions()):
-            store.append_event(run_dir, "versions_changed", now=store.versions())
-        if (run_dir / store.ERROR).exists():
-            os.replace(run_dir / store.ERROR, run_dir / "error.prev.json")
-        resume = (run_dir / store.CHECKPOINT).exists()
-        store.append_event(run_dir, "resume" if resume else "start", invocation=invocation)
-        ctx = RunContext(run_dir, record["seed"], run_id=record["run_id"], quick=quick)
-        result = get_learner(record["learner"])(copy.deepcopy(record["config"]), ctx)
-        if not isinstance(result, dict):
-            raise TypeError(f"learner {record['learner']!r} returned {type(result).__name__}, "
-                            "not a dict")
-        store.atomic_write_json(run_dir / store.RESULT, result)
-        wall = time.monotonic() - t0
-        store.append_event(run_dir, "done", invocation=invocation, wall_s=wall)
-        return {**out, "status": "done", "wall_s": wall}
-    except Exception as exc:
-        wall = time.monotonic() - t0
-        store.atomic_write_json(run_dir / store.ERROR, _error_info(exc, wall_s=wall))
-        store.append_event(run_dir, "failed", invocation=invocation, wall_s=wall,
-                           error=_describe(exc))
-        return {**out, "status": "failed", "error": _describe(exc)}
-    except BaseException as exc:  # Ctrl-C, SIGTERM in a pool worker: resumable, not failed
-        store.append_event(run_dir, "interrupted", invocation=invocation,
-                           reason=type(exc).__name__)
-        raise
-    finally:
-        lock.release()
+        done = run_in_dir(run_dir, record, _learner_of(record), quick=quick,
+                          invocation=invocation, restart=restart)
+    except RunLocked:
+        return {**out, "status": "running"}
+    except Exception as exc:  # recorded in error.json and events.jsonl by run_in_dir
+        failed = {**out, "status": "failed", "error": _describe(exc)}
+        if getattr(exc, UNRECORDED, None):  # ... unless the directory cannot be written
+            failed[UNRECORDED] = getattr(exc, UNRECORDED)
+        return failed
+    if done["status"] == "skipped":  # finished by another runner meanwhile
+        return {**out, "status": "skipped"}
+    return {**out, "status": "done", "wall_s": done["wall_s"]}
 
 
 def _started_here(run_dir: Path, invocation: str, wait_s: float = 10.0) -> bool:
@@ -157,15 +125,22 @@ def sweep_statuses(runs: list[RunSpec], sweep_dir: Path) -> list[RunStatus]:
         status = store.run_status(run_dir)
         error = None
         if status == "failed":
-            info = store.read_json(run_dir / store.ERROR, {})
-            error = f"{info.get('type')}: {info.get('message')}"
+            try:
+                info = store.read_json(run_dir / store.ERROR, {})
+                error = f"{info.get('type')}: {info.get('message')}"
+            except store.CorruptFile as exc:
+                error = str(exc)
         out.append(RunStatus(run.run_id, run.cell, run.seed, status, run_dir, error))
     return out
 
 
 def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
-                 report: dict) -> SweepResult:
-    result = SweepResult(spec.sweep_name(quick), sweep_dir, quick, sweep_statuses(runs, sweep_dir))
+                 report: dict, unwritable: dict[str, str] | None = None) -> SweepResult:
+    statuses = sweep_statuses(runs, sweep_dir)
+    for st in statuses:  # failures their own directories could not record
+        if unwritable and st.run_id in unwritable and st.status != "done":
+            st.status, st.error = "failed", unwritable[st.run_id]
+    result = SweepResult(spec.sweep_name(quick), sweep_dir, quick, statuses)
     store.atomic_write_json(sweep_dir / "sweep.json", {
         "name": result.name, "spec": spec.name, "description": spec.description,
         "learner": spec.learner, "quick": quick, "axes": list(spec.grid),
@@ -178,10 +153,30 @@ def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
 
 def _record_driver_error(run_dir: Path, exc: BaseException, invocation: str) -> dict:
     """Record a failure the run could not record itself (its process died)."""
-    run_dir.mkdir(parents=True, exist_ok=True)
-    store.atomic_write_json(run_dir / store.ERROR, _error_info(exc, recorded_by="driver"))
-    store.append_event(run_dir, "failed", invocation=invocation, error=_describe(exc))
-    return {"status": "failed", "error": _describe(exc)}
+    out = {"run_id": run_dir.name, "status": "failed", "error": _describe(exc)}
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        store.atomic_write_json(run_dir / store.ERROR, error_info(exc, recorded_by="driver"))
+        store.append_event(run_dir, "failed", invocation=invocation, error=_describe(exc))
+    except OSError as write_error:
+        out[UNRECORDED] = f"the run directory cannot be written ({_describe(write_error)})"
+    return out
+
+
+def _record_in_sweep(sweep_dir: Path, outcome: dict, invocation: str,
+                     log: Callable[[str], None]) -> str:
+    """A run failed and its directory cannot be written: record it in the sweep's events."""
+    why = f"{outcome['error']}; {outcome[UNRECORDED]}"
+    where = sweep_dir / store.EVENTS
+    try:
+        store.append_event(sweep_dir, "run_unwritable", run_id=outcome["run_id"],
+                           invocation=invocation, error=outcome["error"],
+                           reason=outcome[UNRECORDED])
+    except OSError as exc:
+        where = f"nowhere on disk ({_describe(exc)})"
+    log(f"warning: run {outcome['run_id']} failed and its directory cannot be written "
+        f"({outcome[UNRECORDED]}); recorded in {where}; the sweep goes on")
+    return why
 
 
 def _log_to_stderr(msg: str) -> None:
@@ -190,8 +185,8 @@ def _log_to_stderr(msg: str) -> None:
 
 def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
              backend: str = "process", workers: int | None = None, address: str | None = None,
-             *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr
-             ) -> SweepResult:
+             *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr,
+             restart_runs: list[str] | tuple[str, ...] = ()) -> SweepResult:
     """Run (or continue) a sweep into ``OUT/<spec name>[-quick]/`` and return its status.
 
     Args:
@@ -203,10 +198,15 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
         address: Ray cluster address (``ray.init(address=...)``); None starts a local one
             unless Ray is already initialised.
         retry_failed: recompute runs that failed before (default); False leaves them failed.
+        restart_runs: ids of runs to compute again from the start (their result, checkpoint
+            and metrics are discarded first), e.g. one whose checkpoint is corrupt.
         log: where progress lines go (None: silent).
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ValueError(f"workers must be a positive int or None, got {workers!r}")
     log = log or (lambda msg: None)
     spec = load_spec(spec)
     runs = spec.expand(quick)
@@ -215,17 +215,24 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
     sweep_dir.mkdir(parents=True, exist_ok=True)
     store.atomic_write_bytes(sweep_dir / "spec.toml", spec.text.encode())
     by_id = {r.run_id: r for r in runs}
+    restart = set(restart_runs)
+    unknown = sorted(restart - set(by_id))
+    if unknown:
+        raise ValueError(f"--restart-run: no run {', '.join(unknown)} in {spec.sweep_name(quick)}"
+                         f" (its runs: {', '.join(sorted(by_id))})")
     skip = {"done", "running"} | (set() if retry_failed else {"failed"})
     statuses = sweep_statuses(runs, sweep_dir)
-    todo = [st for st in statuses if st.status not in skip]
+    todo = [st for st in statuses if st.status not in skip or st.run_id in restart]
     found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses)
                       .counts.items() if n)
     log(f"{spec.sweep_name(quick)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
         f"skipped, {len(todo)} to compute on {backend} -> {sweep_dir}")
     _write_sweep(spec, sweep_dir, quick, runs, report)
     invocation = uuid.uuid4().hex
-    tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation) for st in todo]
+    tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation, st.run_id in restart)
+             for st in todo]
     finished, last_write, max_rounds = 0, time.monotonic(), len(tasks)
+    unwritable: dict[str, str] = {}  # run id -> its failure, where its directory cannot hold it
     try:
         backend_cm = make_backend(backend, workers, address) if tasks else contextlib.nullcontext()
         with backend_cm as be:
@@ -241,15 +248,18 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
                             retry.append(task)  # never started, or stopped cleanly: resubmit
                             continue
                         outcome = _record_driver_error(run_dir, outcome, invocation)
+                    if outcome.get(UNRECORDED):
+                        unwritable[run_dir.name] = _record_in_sweep(sweep_dir, outcome,
+                                                                    invocation, log)
                     finished += 1
                     note = outcome.get("error") or (f"{outcome['wall_s']:.1f} s"
                                                     if "wall_s" in outcome else "")
                     log(f"[{finished}/{len(todo)}] {run_dir.name}: {outcome['status']} {note}")
                     if time.monotonic() - last_write > 1.0:
-                        _write_sweep(spec, sweep_dir, quick, runs, report)
+                        _write_sweep(spec, sweep_dir, quick, runs, report, unwritable)
                         last_write = time.monotonic()
                 tasks = retry
     finally:
-        result = _write_sweep(spec, sweep_dir, quick, runs, report)
+        result = _write_sweep(spec, sweep_dir, quick, runs, report, unwritable)
     log(str(result))
     return result

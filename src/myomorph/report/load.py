@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from myomorph.experiments import store
+from myomorph.rundir import store
 
 X_CANDIDATES = ("evaluations", "generation", "epoch", "steps", "step")
 ROW = "row"  # x = the metrics row number (1, 2, ...)
@@ -32,6 +32,11 @@ class RunData:
         if self._metrics is None:
             self._metrics = read_metrics(self.dir / store.METRICS)
         return self._metrics
+
+    @property
+    def metrics_problem(self) -> str | None:
+        """Why this run's ``metrics.csv`` is not a contiguous series of rows, or None."""
+        return metrics_problem(self.dir)
 
     def column(self, name: str) -> np.ndarray | None:
         if name == ROW:
@@ -66,6 +71,44 @@ def read_metrics(path: Path) -> dict[str, np.ndarray]:
         except ValueError:  # a text column
             continue
     return out
+
+
+INDEX_COLUMNS = ("generation", "epoch")
+"""Columns that count rows 1, 2, ...: a gap in them means rows are missing."""
+
+
+def metrics_problem(run_dir: Path) -> str | None:
+    """Why a run's ``metrics.csv`` is not contiguous (torn rows, a gap in its generation or
+    epoch count, fewer rows than the finished run wrote), or None when it is."""
+    path = Path(run_dir) / store.METRICS
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+    except FileNotFoundError:
+        rows = []
+    problems = []
+    if rows:
+        torn = sum(len(r) != len(rows[0]) for r in rows[1:])
+        if torn:
+            problems.append(f"{torn} torn rows")
+        for name in INDEX_COLUMNS:
+            if name in rows[0]:
+                j = rows[0].index(name)
+                try:
+                    values = [int(float(r[j])) for r in rows[1:] if len(r) == len(rows[0])]
+                except ValueError:
+                    break
+                for a, b in zip([0, *values], values):
+                    if b != a + 1:
+                        problems.append(f"{name} jumps from {a} to {b} (rows missing)")
+                        break
+                break
+    done = [e for e in store.read_events(run_dir) if e.get("event") == "done"]
+    expected = done[-1].get("metrics_rows") if done else None
+    found = max(len(rows) - 1, 0)
+    if expected is not None and found < expected:
+        problems.append(f"{found} of the {expected} rows the run wrote (rows missing)")
+    return "; ".join(problems) or None
 
 
 @dataclass
@@ -127,17 +170,30 @@ class SweepData:
 
 def _run_data(run_dir: Path, run_id: str, seed: int, cell: dict) -> RunData:
     status = store.run_status(run_dir)
+    error = None
+    if status == "failed":
+        try:
+            error = store.read_json(run_dir / store.ERROR)
+        except store.CorruptFile as exc:
+            error = {"type": "CorruptFile", "message": str(exc)}
     return RunData(run_id, run_dir, seed, cell, status,
                    result=store.read_json(run_dir / store.RESULT) if status == "done" else None,
-                   error=store.read_json(run_dir / store.ERROR) if status == "failed" else None)
+                   error=error)
 
 
 def load_sweep(sweep_dir: Path) -> SweepData:
     """The runs of a sweep directory. With ``sweep.json`` the spec's runs are read (missing
-    ones count as pending, stray directories are listed); without, every run directory."""
+    ones count as pending, stray directories are listed); without, every run directory. A
+    single run's directory (it holds ``config.json``) reads as a sweep of that one run."""
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise FileNotFoundError(f"no sweep directory {sweep_dir}")
+    if (sweep_dir / store.CONFIG).is_file():  # one run's directory (e.g. ``myomorph train``)
+        rec = store.read_json(sweep_dir / store.CONFIG)
+        run = _run_data(sweep_dir, rec.get("run_id", sweep_dir.name), rec["seed"],
+                        rec.get("cell", {}))
+        return SweepData(sweep_dir, sweep_dir.name, "", rec.get("learner", "?"), [],
+                         dict(rec.get("report", {})), [run], [])
     on_disk = sorted(p.name for p in sweep_dir.iterdir() if (p / store.CONFIG).is_file())
     sweep = store.read_json(sweep_dir / "sweep.json")
     runs = []
