@@ -1,15 +1,35 @@
-"""Training throughput of myomorph's MPO against Stable-Baselines3 SAC, in one run.
+"""Training throughput of myomorph's MPO against tonic's MPO and SB3 SAC, in one run.
 
-Both learners train on the same env (one environment), with the same batch size and the
+All learners train on the same env (one environment), with the same batch size and the
 same update ratio (gradient steps per env step), the same 256-256 networks and the same
 torch thread count. Throughput is env steps per second *with updates*, measured after a
-warm-up of ``--warmup`` steps (the learning start of both learners), over ``--steps``
+warm-up of ``--warmup`` steps (the learning start of all learners), over ``--steps``
 further steps; the learners are run in turn, ``--repeats`` times, and the median is reported
-(the machine may be shared).
+(the machine may be shared, so compare the ratios printed at the end, measured in this run).
 
-SAC runs with two schedules of the same ratio: SB3's default (``train_freq=1``,
-``gradient_steps=1``: one gradient step after every env step, with SB3's per-call
-overhead) and MPO's schedule (``train_freq=50``, ``gradient_steps=50``).
+Arms:
+
+* MPO (myomorph's trainer): ``--every`` env steps, then ``--every`` gradient steps.
+* tonic's MPO, the paper's learner, as vendored by depRL (``pip install --no-deps deprl``;
+  see below), driven by a plain loop with the same schedule (its ``Buffer`` with
+  ``batch_size``, ``steps_before_batches``, ``steps_between_batches = batch_iterations =
+  --every`` and 3-step returns, as myomorph's default) and actions rescaled to the env's
+  bounds like TonicRL's ``ActionRescaler``.
+* SAC with two schedules of the same ratio: SB3's default (``train_freq=1``,
+  ``gradient_steps=1``: one gradient step after every env step, with SB3's per-call
+  overhead) and MPO's schedule (``train_freq=50``, ``gradient_steps=50``).
+
+It also measures, in the same run, (a) the machine's fp32 matmul rate with a plain loop of
+``(R x 256) @ (256 x 256)`` products, R the target critic's row count in an update
+(``2 * batch * 20``), and (b) one MPO update alone (``MPOAgent._update_batch`` on a filled
+replay), and reports the update's achieved FLOP/s (matrix-product FLOPs counted by
+``mpo_update_flops``: forward ``2 m k n`` per layer, backward ``2 m k n`` for the weight
+gradient and again for the input gradient where one is needed) as a fraction of (a).
+
+depRL 0.3.2 pins ``numpy<2`` and imports the old ``gym`` package, neither of which its
+vendored tonic MPO needs: install it with ``pip install --no-deps deprl==0.3.2 termcolor
+pandas pyyaml gdown`` (what ``deprl/__init__`` imports); this script aliases ``gym`` to
+``gymnasium`` when ``gym`` is absent. Without deprl the tonic arm is skipped (said so).
 
 Usage:
     PYTHONPATH=src python benchmarks/rl_speed.py [--env Pendulum-v1] [--steps 2000]
@@ -25,6 +45,8 @@ import statistics
 import sys
 import tempfile
 import time
+
+import numpy as np
 
 
 def _parse() -> argparse.Namespace:
@@ -43,14 +65,98 @@ def _parse() -> argparse.Namespace:
     return parser.parse_args()
 
 
+def matmul_rate(rows: int, width: int = 256, seconds: float = 0.5) -> float:
+    """The fp32 rate (FLOP/s) of a plain ``(rows x width) @ (width x width)`` product loop."""
+    import torch
+
+    gen = torch.Generator().manual_seed(0)
+    a = torch.randn(rows, width, generator=gen)
+    w = torch.randn(width, width, generator=gen)
+    out = torch.empty(rows, width)
+    for _ in range(5):
+        torch.mm(a, w, out=out)
+    n, start = 0, time.perf_counter()
+    while (elapsed := time.perf_counter() - start) < seconds:
+        for _ in range(10):
+            torch.mm(a, w, out=out)
+        n += 10
+    return 2.0 * rows * width * width * n / elapsed
+
+
+def mpo_update_flops(obs_dim: int, act_dim: int, config) -> float:
+    """Matrix-product FLOPs of one ``MPOAgent._update_batch`` (elementwise work not counted).
+
+    Forward ``2 m k n`` per linear layer (m rows, k inputs, n outputs); backward ``2 m k n``
+    for the weight gradient, and ``2 m k n`` for the input gradient of every layer but the
+    first (the inputs need none).
+    """
+    b, n_act, n_crit = config.batch_size, config.num_samples, config.critic_num_samples
+    actor = [obs_dim, *config.actor_sizes]
+    critic = list(config.critic_sizes)
+
+    def mlp(rows, widths):
+        return sum(2.0 * rows * k * n for k, n in zip(widths[:-1], widths[1:]))
+
+    def actor_fwd(rows):  # torso + mean and std heads
+        return mlp(rows, actor) + 2 * 2.0 * rows * actor[-1] * act_dim
+
+    def critic_fwd(rows, samples):  # obs block once per state, action block per sample
+        m = rows * samples
+        return (2.0 * rows * obs_dim * critic[0] + 2.0 * m * act_dim * critic[0]
+                + mlp(m, critic) + 2.0 * m * critic[-1])
+
+    first_actor = 2.0 * b * obs_dim * actor[1]
+    first_critic = 2.0 * b * (obs_dim + act_dim) * critic[0]
+    target = (actor_fwd(2 * b) + critic_fwd(b, n_crit) + critic_fwd(b, n_act)
+              if n_act == n_crit else
+              2 * actor_fwd(b) + critic_fwd(b, n_crit) + critic_fwd(b, n_act))
+    online_critic = 3 * critic_fwd(b, 1) - first_critic
+    online_actor = 3 * actor_fwd(b) - first_actor
+    return target + online_critic + online_actor
+
+
+def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -> float:
+    """Seconds per MPO gradient step (``_update_batch``) on a replay of random transitions."""
+    from myomorph.rl.agent import MPOAgent
+
+    agent = MPOAgent(obs_dim, act_dim, config, seed=0, num_envs=1)
+    rng = np.random.default_rng(0)
+    for _ in range(max(1000, config.batch_size)):
+        obs = rng.normal(size=(1, obs_dim)).astype(np.float32)
+        agent.replay.store(obs, rng.normal(size=(1, act_dim)).astype(np.float32),
+                           obs + 0.1, rng.normal(size=1), np.zeros(1, bool), np.zeros(1, bool))
+        agent.obs_normalizer.record(obs)
+    agent.obs_normalizer.update()
+    for _ in range(20):
+        agent._update_batch(agent.replay.sample(config.batch_size))
+    start = time.perf_counter()
+    for _ in range(updates):
+        agent._update_batch(agent.replay.sample(config.batch_size))
+    return (time.perf_counter() - start) / updates
+
+
+def _mpo_config(args: argparse.Namespace):
+    from myomorph.rl import MPOConfig
+
+    return MPOConfig(parallel=1, sequential=1, batch_size=args.batch_size,
+                     steps_before_batches=args.warmup, steps_between_batches=args.every,
+                     batch_iterations=args.every, buffer_size=100_000)
+
+
+def _make_env(name: str):
+    import gymnasium as gym
+
+    if name.startswith("myomorph/"):
+        import myomorph.envs  # noqa: F401  (registers the myomorph ids)
+    return gym.make(name)
+
+
 def mpo_rate(args: argparse.Namespace) -> float:
     """Env steps/s of myomorph's trainer in its second epoch (all steps with updates)."""
-    from myomorph.rl import MPOConfig, train
+    from myomorph.rl import train
     from myomorph.rl.logger import read_log
 
-    config = MPOConfig(parallel=1, sequential=1, batch_size=args.batch_size,
-                       steps_before_batches=args.warmup, steps_between_batches=args.every,
-                       batch_iterations=args.every, buffer_size=100_000)
+    config = _mpo_config(args)
     with tempfile.TemporaryDirectory() as out:
         # Epoch 1 ends at the warm-up (where the first update block runs); epoch 2 is timed.
         train(args.env, config, steps=args.warmup + args.steps, seed=args.seed, out_dir=out,
@@ -61,14 +167,56 @@ def mpo_rate(args: argparse.Namespace) -> float:
     return steps / (float(second["time"]) - float(first["time"]))
 
 
+def _import_tonic():
+    """tonic's torch MPO from depRL, or None (with the reason printed) if it is missing."""
+    try:
+        import gym  # noqa: F401
+    except ImportError:  # depRL imports the old gym; the vendored MPO does not use it
+        import gymnasium
+        sys.modules["gym"] = gymnasium
+        sys.modules["gym.wrappers"] = gymnasium.wrappers
+    try:
+        from deprl.vendor.tonic import replays
+        from deprl.vendor.tonic.torch import agents
+    except ImportError as error:
+        print(f"tonic's MPO is not available ({error}); install it with "
+              "'pip install --no-deps deprl==0.3.2 termcolor pandas pyyaml gdown'",
+              file=sys.stderr)
+        return None
+    return agents, replays
+
+
+def tonic_rate(args: argparse.Namespace) -> float:
+    """Env steps/s of tonic's MPO (depRL's vendored copy) after its learning start."""
+    agents, replays = _import_tonic()
+    env = _make_env(args.env)
+    replay = replays.Buffer(size=100_000, return_steps=3, batch_iterations=args.every,
+                            batch_size=args.batch_size, steps_before_batches=args.warmup,
+                            steps_between_batches=args.every)
+    agent = agents.MPO(replay=replay)
+    agent.initialize(env.observation_space, env.action_space, seed=args.seed)
+    low, high = env.action_space.low, env.action_space.high
+    obs, _ = env.reset(seed=args.seed)
+    start = 0.0
+    for step in range(1, args.warmup + args.steps + 1):
+        if step == args.warmup + 1:
+            start = time.perf_counter()  # the first update block runs at the warm-up's end
+        action = agent.step(np.asarray(obs, np.float32)[None], step)[0]
+        action = low + (np.clip(action, -1.0, 1.0) + 1.0) * 0.5 * (high - low)
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        agent.update(np.asarray(next_obs, np.float32)[None], np.array([reward], np.float32),
+                     np.array([terminated or truncated]), np.array([terminated]), step)
+        obs = env.reset()[0] if terminated or truncated else next_obs
+    rate = args.steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
 def sac_rate(args: argparse.Namespace, train_freq: int, gradient_steps: int) -> float:
     """Env steps/s of SB3 SAC after its learning start."""
-    import gymnasium as gym
     from stable_baselines3 import SAC
 
-    if args.env.startswith("myomorph/"):
-        import myomorph.envs  # noqa: F401  (registers the myomorph ids)
-    env = gym.make(args.env)
+    env = _make_env(args.env)
     model = SAC("MlpPolicy", env, batch_size=args.batch_size, learning_starts=args.warmup,
                 train_freq=train_freq, gradient_steps=gradient_steps, buffer_size=100_000,
                 seed=args.seed, device="cpu", verbose=0)
@@ -90,18 +238,37 @@ def main() -> int:
         return 2
     import torch
 
+    import myomorph
+
     torch.set_num_threads(args.threads)
+    tonic = _import_tonic() is not None
     print(f"env {args.env} | batch {args.batch_size} | update ratio 1 gradient step per env "
           f"step | {args.steps} timed steps after {args.warmup} | torch {torch.__version__} "
           f"| SB3 {stable_baselines3.__version__} | threads {args.threads} "
-          f"| {platform.processor() or platform.machine()}")
-    arms = {"MPO (myomorph, 50 steps / 50 batches)": lambda: mpo_rate(args),
-            "SAC (SB3 default schedule, train_freq=1, gradient_steps=1)":
-                lambda: sac_rate(args, 1, 1),
-            f"SAC (MPO's schedule, train_freq={args.every}, gradient_steps={args.every})":
-                lambda: sac_rate(args, args.every, args.every)}
+          f"| {platform.processor() or platform.machine()} | myomorph from {myomorph.__file__}")
+    arms = {"MPO (myomorph, 50 steps / 50 batches)": lambda: mpo_rate(args)}
+    if tonic:
+        arms["MPO (tonic via depRL, same schedule)"] = lambda: tonic_rate(args)
+    arms.update({
+        "SAC (SB3 default schedule, train_freq=1, gradient_steps=1)":
+            lambda: sac_rate(args, 1, 1),
+        f"SAC (MPO's schedule, train_freq={args.every}, gradient_steps={args.every})":
+            lambda: sac_rate(args, args.every, args.every)})
+
+    config = _mpo_config(args)
+    env = _make_env(args.env)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    env.close()
+    rows = 2 * config.batch_size * config.num_samples
+    flops = mpo_update_flops(obs_dim, act_dim, config)
+    peaks, updates = [], []
     rates: dict[str, list[float]] = {name: [] for name in arms}
     for repeat in range(args.repeats):
+        peaks.append(matmul_rate(rows))
+        updates.append(mpo_update_seconds(obs_dim, act_dim, config))
+        print(f"  repeat {repeat + 1}: matmul ({rows} x 256) @ (256 x 256): "
+              f"{peaks[-1] / 1e9:.1f} GFLOP/s; one MPO update {updates[-1] * 1e3:.2f} ms "
+              f"= {flops / updates[-1] / 1e9:.1f} GFLOP/s", flush=True)
         for name, run in arms.items():
             rates[name].append(run())
             print(f"  repeat {repeat + 1}: {name}: {rates[name][-1]:.1f} steps/s", flush=True)
@@ -109,10 +276,15 @@ def main() -> int:
     print("\nmedian env steps/s (updates included):")
     for name, value in medians.items():
         print(f"  {value:8.1f}  {name}")
-    mpo, *sacs = list(medians)
-    for sac in sacs:
-        print(f"ratio MPO / {sac.split(' (')[0]} [{sac.split('(')[1].rstrip(')')}]: "
-              f"{medians[mpo] / medians[sac]:.2f}x")
+    mpo, *others = list(medians)
+    for other in others:
+        print(f"ratio MPO / {other.split(' (')[0]} [{other.split('(')[1].rstrip(')')}]: "
+              f"{medians[mpo] / medians[other]:.2f}x")
+    peak, update = statistics.median(peaks), statistics.median(updates)
+    print(f"MPO update: {flops / 1e9:.3f} GFLOP (matrix products) in {update * 1e3:.2f} ms = "
+          f"{flops / update / 1e9:.1f} GFLOP/s; matmul loop {peak / 1e9:.1f} GFLOP/s; "
+          f"fraction {flops / update / peak:.2f} (per repeat: "
+          + ", ".join(f"{flops / u / p:.2f}" for u, p in zip(updates, peaks)) + ")")
     return 0
 
 

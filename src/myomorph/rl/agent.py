@@ -72,14 +72,14 @@ class MPOAgent:
         obs = torch.as_tensor(obs, dtype=torch.float32, device=self.device)
         return self.obs_normalizer(obs) if self.config.observation_normalizer else obs
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Samples exploration actions (unclipped Gaussian samples) for a batch of obs."""
         loc, scale = self.model.actor(self._normalize(obs))
         noise = torch.randn(loc.shape, generator=self.explore_gen, device=self.device)
         return (loc + scale * noise).cpu().numpy()
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def test_act(self, obs: np.ndarray) -> np.ndarray:
         """Deterministic actions (the policy mean) for a batch of observations."""
         loc, _ = self.model.actor(self._normalize(obs))
@@ -126,7 +126,7 @@ class MPOAgent:
         obs, next_obs = self._normalize(t["obs"]), self._normalize(t["next_obs"])
         b = obs.shape[0]
         model = self.model
-        with torch.no_grad():
+        with torch.inference_mode():  # the targets: no autograd bookkeeping at all
             if cfg.num_samples == cfg.critic_num_samples:
                 # One target evaluation for both updates: states = [next_obs, obs].
                 both = torch.cat([next_obs, obs])
@@ -143,6 +143,7 @@ class MPOAgent:
                 acts = self._sample(loc, scale, cfg.num_samples)
                 values = model.target_critic(obs, acts)
             targets = ExpectedSarsaUpdater.targets(t["rewards"], t["discounts"], next_values)
+        targets = targets.clone()  # an inference tensor cannot be saved for backward
         critic_loss, info = self.critic_updater.loss(obs, t["actions"], targets)
         actor = self.actor_updater.gradients(obs, acts, values, loc, scale)
         self.updater.step(critic_loss, actor)

@@ -89,6 +89,8 @@ class Critic(nn.Module):
         self.value = nn.Linear(widths[-1], 1)
         self.return_normalizer = return_normalizer
         self._act = _activation(activation)
+        self._relu = activation == "relu"
+        self._buffers_many: dict[tuple, list[torch.Tensor]] = {}
 
     def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """Returns Q values.
@@ -100,12 +102,44 @@ class Critic(nn.Module):
         Returns:
             Q values of shape ``(B,)`` or ``(N, B)``.
         """
+        if actions.dim() == 3 and self._relu and not torch.is_grad_enabled():
+            return self._forward_many(obs, actions)
+        return self._forward_generic(obs, actions)
+
+    def _forward_generic(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         h = F.linear(actions, self.w_act)
         h += F.linear(obs, self.w_obs, self.b_in)  # broadcasts over a leading sample axis
         h = self._act(h)
         for layer in self.torso:
             h = self._act(layer(h))
         out = self.value(h).squeeze(-1)
+        if self.return_normalizer is not None:
+            out = self.return_normalizer(out)
+        return out
+
+    def _forward_many(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """``forward`` for ``(N, B, act_dim)`` actions without autograd, bit-identical to it.
+
+        The same operations in the same order (``mm``, ``add_``, ``addmm``, ``relu_``), but
+        written into hidden-layer buffers kept between calls: the ``N * B`` rows (4,000 in
+        an MPO update) make megabyte-sized intermediates, and freshly allocated ones cost
+        page faults on every call.
+        """
+        n, b, act_dim = actions.shape
+        rows = n * b
+        key = (rows, actions.dtype, actions.device, torch.is_inference_mode_enabled())
+        bufs = self._buffers_many.get(key)
+        if bufs is None:
+            widths = [self.w_act.shape[0]] + [layer.out_features for layer in self.torso]
+            bufs = [torch.empty(rows, w, dtype=actions.dtype, device=actions.device)
+                    for w in widths]
+            self._buffers_many = {key: bufs}  # one geometry at a time
+        h = torch.mm(actions.reshape(rows, act_dim), self.w_act.t(), out=bufs[0])
+        h.view(n, b, -1).add_(F.linear(obs, self.w_obs, self.b_in))
+        h.relu_()
+        for layer, buf in zip(self.torso, bufs[1:]):
+            h = torch.addmm(layer.bias, h, layer.weight.t(), out=buf).relu_()
+        out = F.linear(h, self.value.weight, self.value.bias).view(n, b)
         if self.return_normalizer is not None:
             out = self.return_normalizer(out)
         return out

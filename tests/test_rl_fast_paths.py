@@ -1,0 +1,128 @@
+"""The fast paths of the MPO update give the same numbers as the plain computation.
+
+``Critic._forward_many`` (buffered, no autograd) must equal ``Critic._forward_generic``
+bit for bit, and ``MPOAgent._update_batch`` (targets under ``torch.inference_mode``, the
+buffered target critic) must equal the update as it was written before (kept below as
+``_reference_update_batch``: targets under ``torch.no_grad`` through the generic critic),
+exactly, over several steps: weights, targets, duals, Adam state and diagnostics.
+The benchmark's FLOP count is checked against torch's own ``FlopCounterMode``.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+from myomorph.rl.agent import MPOAgent
+from myomorph.rl.config import MPOConfig
+from myomorph.rl.networks import Critic
+from myomorph.rl.normalizers import ReturnNormalizer
+from myomorph.rl.updaters import ExpectedSarsaUpdater
+
+
+@pytest.mark.parametrize("obs_dim,act_dim,sizes,normalizer", [
+    (3, 1, (256, 256), False), (17, 6, (64, 32, 16), True), (5, 2, (8,), False)])
+def test_buffered_many_sample_critic_equals_generic(obs_dim, act_dim, sizes, normalizer):
+    torch.manual_seed(0)
+    ret = ReturnNormalizer(0.99) if normalizer else None
+    critic = Critic(obs_dim, act_dim, sizes, return_normalizer=ret)
+    obs = torch.randn(30, obs_dim)
+    for n in (20, 7, 20):  # changing geometry reallocates; same geometry reuses buffers
+        actions = torch.randn(n, 30, act_dim)
+        expected = critic._forward_generic(obs, actions).detach()
+        with torch.no_grad():
+            first = critic(obs, actions)
+            second = critic(obs, actions * 2.0)  # must not overwrite ``first``
+        with torch.inference_mode():
+            third = critic(obs, actions)
+        assert torch.equal(first, expected) and torch.equal(third, expected)
+        assert not torch.equal(second, first)
+        assert first.shape == (n, 30)
+
+
+def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
+    """``MPOAgent._update_batch`` as written before the fast paths (the reference)."""
+    cfg, dev = agent.config, agent.device
+    t = {k: torch.as_tensor(v, device=dev) for k, v in batch.items()}
+    obs, next_obs = agent._normalize(t["obs"]), agent._normalize(t["next_obs"])
+    b = obs.shape[0]
+    model = agent.model
+    with torch.no_grad():
+        if cfg.num_samples == cfg.critic_num_samples:
+            both = torch.cat([next_obs, obs])
+            loc, scale = model.target_actor(both)
+            acts = agent._sample(loc, scale, cfg.num_samples)
+            values = model.target_critic._forward_generic(both, acts)
+            next_values, values = values[:, :b], values[:, b:]
+            acts, loc, scale = acts[:, b:], loc[b:], scale[b:]
+        else:
+            next_loc, next_scale = model.target_actor(next_obs)
+            next_acts = agent._sample(next_loc, next_scale, cfg.critic_num_samples)
+            next_values = model.target_critic._forward_generic(next_obs, next_acts)
+            loc, scale = model.target_actor(obs)
+            acts = agent._sample(loc, scale, cfg.num_samples)
+            values = model.target_critic._forward_generic(obs, acts)
+        targets = ExpectedSarsaUpdater.targets(t["rewards"], t["discounts"], next_values)
+    critic_loss, info = agent.critic_updater.loss(obs, t["actions"], targets)
+    actor = agent.actor_updater.gradients(obs, acts, values, loc, scale)
+    agent.updater.step(critic_loss, actor)
+    info.update(actor.info)
+    model.update_targets(cfg.target_coeff)
+    return info
+
+
+def _filled_agent(obs_dim, act_dim, **overrides):
+    cfg = MPOConfig(parallel=1, sequential=2, batch_size=32, buffer_size=1000,
+                    **overrides)
+    agent = MPOAgent(obs_dim, act_dim, cfg, seed=7, num_envs=2)
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        obs = rng.normal(size=(2, obs_dim)).astype(np.float32)
+        agent.replay.store(obs, rng.normal(size=(2, act_dim)).astype(np.float32),
+                           obs + 0.1, rng.normal(size=2), rng.random(2) < 0.05,
+                           np.zeros(2, bool))
+        agent.obs_normalizer.record(obs)
+    agent.obs_normalizer.update()
+    return agent
+
+
+@pytest.mark.parametrize("overrides", [{}, dict(critic_num_samples=5),
+                                       dict(return_normalizer=True, num_samples=4,
+                                            critic_num_samples=4)])
+def test_update_equals_reference_implementation(overrides):
+    fast, ref = _filled_agent(4, 2, **overrides), _filled_agent(4, 2, **overrides)
+    for _ in range(5):
+        info_fast = fast._update_batch(fast.replay.sample(fast.config.batch_size))
+        info_ref = _reference_update_batch(ref, ref.replay.sample(ref.config.batch_size))
+        assert info_fast.keys() == info_ref.keys()
+        for key in info_ref:
+            assert torch.equal(info_fast[key], info_ref[key]), key
+    for (name, a), b in zip(fast.model.state_dict().items(), ref.model.state_dict().values()):
+        assert torch.equal(a, b), name
+    assert torch.equal(fast.actor_updater.log_duals, ref.actor_updater.log_duals)
+    states_fast = fast.updater.optimizer.state_dict()["state"]
+    states_ref = ref.updater.optimizer.state_dict()["state"]
+    for key in states_ref:
+        for name in ("exp_avg", "exp_avg_sq"):
+            assert torch.equal(states_fast[key][name], states_ref[key][name])
+
+
+def _load_benchmark():
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "rl_speed.py"
+    spec = importlib.util.spec_from_file_location("rl_speed_benchmark", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("overrides", [{}, dict(critic_num_samples=5)])
+def test_benchmark_flop_count_matches_torch_flop_counter(overrides):
+    agent = _filled_agent(3, 1, **overrides)
+    batch = agent.replay.sample(agent.config.batch_size)
+    with FlopCounterMode(display=False) as counter:
+        agent._update_batch(batch)
+    flops = _load_benchmark().mpo_update_flops(3, 1, agent.config)
+    assert flops == counter.get_total_flops()
