@@ -15,6 +15,120 @@ from myomorph.morphologies.base import fast_index
 from myomorph.tasks import Task
 
 
+class _TorqueSnapshot:
+    """The one ``MjData`` field the base ``Morphology.joint_torque`` reads, as of one step."""
+
+    __slots__ = ("qfrc_actuator",)
+
+    def __init__(self, qfrc_actuator: np.ndarray) -> None:
+        self.qfrc_actuator = qfrc_actuator
+
+
+def _read_only(self, *args, **kwargs):
+    raise TypeError("info['actuator'] is read-only; copy it with dict(info['actuator'])")
+
+
+class ActuatorInfo(dict):
+    """``info["actuator"]``: a read-only mapping whose arrays are computed on first access.
+
+    Building the arrays (``morphology.actuator_info``) at every step costs learners that never
+    read them; this mapping keeps what they are computed from (the observation block, which is
+    fresh memory, and a copy of ``data.qfrc_actuator`` taken at the step) and computes them the
+    first time a key, ``len``, iteration, ``items()`` or ``dict(...)`` asks. The values are bit
+    for bit those ``morphology.actuator_info(model, data, block)`` returned at that step,
+    whenever they are read.
+
+    It is a ``dict`` subclass so that code testing ``isinstance(value, dict)`` (Gymnasium's
+    vector envs, which stack the arrays per key) treats it as before; C code that reads a dict's
+    storage directly without calling a method sees it empty until something has asked for it.
+    Mutating methods raise ``TypeError``. Only for morphologies whose ``joint_torque`` is
+    ``Morphology.joint_torque`` (see ``MorphologyEnv._info``); others get a plain dict.
+    """
+
+    __slots__ = ("_args",)
+
+    def __init__(self, morphology, model, snapshot: _TorqueSnapshot, block: np.ndarray) -> None:
+        super().__init__()
+        self._args = (morphology, model, snapshot, block)
+
+    def _fill(self) -> None:
+        args = self._args
+        if args is not None:
+            morphology, model, snapshot, block = args
+            dict.update(self, morphology.actuator_info(model, snapshot, block))
+            self._args = None
+
+    @property
+    def computed(self) -> bool:
+        """Whether the arrays have been computed yet."""
+        return self._args is None
+
+    def __getitem__(self, key):
+        self._fill()
+        return dict.__getitem__(self, key)
+
+    def __iter__(self):
+        self._fill()
+        return dict.__iter__(self)
+
+    def __len__(self) -> int:
+        self._fill()
+        return dict.__len__(self)
+
+    def __contains__(self, key) -> bool:
+        self._fill()
+        return dict.__contains__(self, key)
+
+    def __eq__(self, other) -> bool:
+        self._fill()
+        return dict.__eq__(self, other)
+
+    def __ne__(self, other) -> bool:
+        self._fill()
+        return dict.__ne__(self, other)
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        self._fill()
+        return dict.__repr__(self)
+
+    def __reduce__(self):  # pickles (e.g. through AsyncVectorEnv) as the plain dict
+        self._fill()
+        return dict, (dict(self.items()),)
+
+    def __or__(self, other):
+        self._fill()
+        return dict.__or__(self, other)
+
+    def __ror__(self, other):
+        self._fill()
+        return dict.__ror__(self, other)
+
+    def keys(self):
+        self._fill()
+        return dict.keys(self)
+
+    def values(self):
+        self._fill()
+        return dict.values(self)
+
+    def items(self):
+        self._fill()
+        return dict.items(self)
+
+    def get(self, key, default=None):
+        self._fill()
+        return dict.get(self, key, default)
+
+    def copy(self) -> dict:
+        self._fill()
+        return dict(dict.items(self))
+
+    __setitem__ = __delitem__ = pop = popitem = clear = update = setdefault = _read_only
+    __ior__ = _read_only
+
+
 class MorphologyEnv(gym.Env):
     """A body, an actuator morphology and a task, as one Gymnasium environment.
 
@@ -35,6 +149,8 @@ class MorphologyEnv(gym.Env):
     (``joint_torque`` per joint in N m and, for muscles, ``activation``, ``length``,
     ``velocity``, ``force`` per muscle in action order, all at the instant of the observation;
     the muscle arrays share memory with the observation vector, so copy before mutating either).
+    ``info["actuator"]`` is a read-only :class:`ActuatorInfo` mapping that computes its arrays
+    on first access (same values whenever read); ``dict(info["actuator"])`` makes a plain dict.
 
     ``reset(options={"goal": (x, y)})`` fixes the goal of a reaching task (evaluation on fixed
     goals); the random stream advances as in any reset.
@@ -123,6 +239,7 @@ class MorphologyEnv(gym.Env):
         self._low, self._high = low, high
 
         self._health = HealthMonitor()
+        self._lazy_actuator = type(morphology).joint_torque is Morphology.joint_torque
         self._diverged = False
         self._last_obs = np.zeros(start)
         self._last_distance = float("nan")
@@ -218,7 +335,11 @@ class MorphologyEnv(gym.Env):
         return obs
 
     def _info(self, terms: dict[str, float], task_info: dict[str, Any], obs: np.ndarray) -> dict[str, Any]:
-        actuator = self.morphology.actuator_info(self.model, self.data, obs[self._morph_slice])
+        if self._lazy_actuator:
+            actuator = ActuatorInfo(self.morphology, self.model,
+                                    _TorqueSnapshot(self.data.qfrc_actuator.copy()), obs[self._morph_slice])
+        else:
+            actuator = self.morphology.actuator_info(self.model, self.data, obs[self._morph_slice])
         info = {"reward_terms": terms, **task_info, "diverged": False, "actuator": actuator}
         if "distance" in task_info:
             self._last_distance = task_info["distance"]
