@@ -15,9 +15,13 @@ env once per sequence bit for bit (``tests/test_hill_coupling.py``):
 
 * per physics step: MuJoCo's position and velocity stages for the current state, the muscle
   kernel (``ctrl``), then the physics step. With MuJoCo's RK4 that is ``mj_fwdPosition``,
-  ``mj_fwdVelocity``, ``mj_step`` (the env's own sequence); with Euler or implicit
-  integrators ``mj_step1`` and ``mj_step2``, which compute the same numbers without redoing
-  the position stage;
+  ``mj_fwdVelocity``, then ``mj_step``'s own sequence (``mj_checkPos``, ``mj_checkVel``,
+  ``mj_forward``, ``mj_checkAcc``, ``mj_RungeKutta``) with ``mj_forward`` replaced by
+  ``mj_forwardSkip`` from the acceleration stage on, without sensors: the env's numbers
+  (``mj_fwdPosition``, ``mj_fwdVelocity``, ``mj_step``) without computing the position and
+  velocity stages twice (the sensors are computed by the closing ``mj_forward`` below, the
+  only place they are read); with Euler or implicit integrators ``mj_step1`` and
+  ``mj_step2``, which compute the same numbers without redoing the position stage;
 * per control step: the env's closing ``mj_forward`` (forces for the new state, sensors and
   the solver's warm start), and its divergence check after every physics step: a simulation
   that raises a MuJoCo divergence warning stops there and is flagged in ``diverged``.
@@ -35,6 +39,7 @@ from myomorph.morphologies.hill import HillMuscle
 from myomorph.optim.rollout import Trajectories
 
 # integrators that mj_step1 / mj_step2 reproduce (MuJoCo's RK4 is not split)
+_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 _SPLIT = tuple(getattr(mujoco.mjtIntegrator, f"mjINT_{k}") for k in ("EULER", "IMPLICIT", "IMPLICITFAST"))
 
 
@@ -124,6 +129,8 @@ class HillBatch:
         alive = np.ones(pop, dtype=np.bool_)
         live = list(datas)
         split = model.opt.integrator in _SPLIT
+        fwdinv = bool(model.opt.enableflags & mujoco.mjtEnableBit.mjENBL_FWDINV)
+        energy = bool(model.opt.enableflags & mujoco.mjtEnableBit.mjENBL_ENERGY)
 
         qpos = np.empty((pop, steps + 1, model.nq))
         qvel = np.empty((pop, steps + 1, model.nv))
@@ -149,8 +156,14 @@ class HillBatch:
                         mujoco.mj_fwdPosition(model, d)
                         mujoco.mj_fwdVelocity(model, d)
                     kernel(cur)
-                    for d in live:
-                        mujoco.mj_step(model, d)
+                    for d in live:  # mj_step without redoing the position and velocity stages
+                        mujoco.mj_checkPos(model, d)
+                        mujoco.mj_checkVel(model, d)
+                        mujoco.mj_forwardSkip(model, d, _VEL, 1)
+                        mujoco.mj_checkAcc(model, d)
+                        if fwdinv:
+                            mujoco.mj_compareFwdInv(model, d)
+                        mujoco.mj_RungeKutta(model, d, 4)
                 cur = 1 - cur
                 if hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
                     live = [d for d, ok in zip(datas, alive) if ok]
@@ -160,8 +173,13 @@ class HillBatch:
                 mujoco.mj_fwdVelocity(model, d)
             if live:
                 kernel(cur)
-            for d in live:
-                mujoco.mj_forward(model, d)
+            for d in live:  # mj_forward without redoing the position and velocity stages
+                mujoco.mj_sensorPos(model, d)
+                mujoco.mj_sensorVel(model, d)
+                if energy:
+                    mujoco.mj_energyPos(model, d)
+                    mujoco.mj_energyVel(model, d)
+                mujoco.mj_forwardSkip(model, d, _VEL, 0)
             if live and hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
                 live = [d for d, ok in zip(datas, alive) if ok]
             for p, d in enumerate(datas):

@@ -83,6 +83,17 @@ COST_TERMS = ("angle", "velocity", "jerk")
 REST_POSTURE = (0.591, 0.453)
 
 
+def can_collide(model: mujoco.MjModel) -> bool:
+    """Whether any two geoms of ``model`` could ever make a contact: an explicit ``<pair>``, or
+    two geoms on different bodies whose ``contype``/``conaffinity`` bits match (MuJoCo's filter;
+    the parent-child and weld exclusions, which only remove pairs, are ignored)."""
+    if model.npair:
+        return True
+    ctype, caff, body = model.geom_contype, model.geom_conaffinity, model.geom_bodyid
+    match = ((ctype[:, None] & caff[None, :]) | (ctype[None, :] & caff[:, None])) != 0
+    return bool((match & (body[:, None] != body[None, :])).any())
+
+
 def _pair(name: str, value) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, dtype=float), (2,)).copy()
     if not np.all(np.isfinite(arr)):
@@ -222,6 +233,8 @@ class SmoothReach(Task):
         remove_ball(spec)
 
     def bind(self, model: mujoco.MjModel, body: BodyModel) -> None:
+        if not can_collide(model):  # without the ball nothing touches: skip collision detection
+            model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         self._hand = model.site(body.sites["hand"]).id
         joints = [model.joint(j) for j in body.joints]
         if len(joints) != 2:
