@@ -58,6 +58,13 @@ def test_actuator_info_is_read_only_and_lazy():
     assert dict(info)["force"] is info["force"]
 
 
+@pytest.mark.parametrize("morphology", ["torque", "pd", "lowpass-fast"])
+def test_joint_motors_keep_a_plain_dict(morphology):
+    env = gym.make(f"myomorph/ArmReachPrecise-{morphology}-v0")
+    env.reset(seed=0)
+    assert type(env.step(env.action_space.sample())[4]["actuator"]) is dict
+
+
 def test_reference_muscle_keeps_eager_info():
     env = gym.make("myomorph/ArmReachPrecise-muscle-v0",
                    morphology_kwargs={"implementation": "reference"})
@@ -77,12 +84,14 @@ def test_vector_env_stacks_actuator_arrays_as_before():
 
 
 def test_actuator_info_behaves_as_a_dict():
-    env = gym.make("myomorph/ArmReachPrecise-torque-v0")
+    env = gym.make("myomorph/ArmHillSmoothReach-muscle-v0")
     env.reset(seed=0)
     info = env.step(env.action_space.sample())[4]["actuator"]
+    assert isinstance(info, ActuatorInfo)
     plain = {**info}
-    assert plain.keys() == {"joint_torque"} and info == plain and "joint_torque" in info
-    assert info.get("force") is None and len(info) == 1 and isinstance(info.copy(), dict)
+    assert plain.keys() == {"joint_torque", "activation", "length", "velocity", "force"}
+    assert info == plain and "force" in info and isinstance(info.copy(), dict)
+    assert info.get("nothing") is None and len(info) == 5
     for method in ("clear", "popitem"):
         with pytest.raises(TypeError):
             getattr(info, method)()

@@ -41,21 +41,29 @@ class ActuatorInfo(dict):
     It is a ``dict`` subclass so that code testing ``isinstance(value, dict)`` (Gymnasium's
     vector envs, which stack the arrays per key) treats it as before; C code that reads a dict's
     storage directly without calling a method sees it empty until something has asked for it.
-    Mutating methods raise ``TypeError``. Only for morphologies whose ``joint_torque`` is
-    ``Morphology.joint_torque`` (see ``MorphologyEnv._info``); others get a plain dict.
+    Mutating methods raise ``TypeError``. Used for morphologies that extend ``actuator_info``
+    (the muscles) and keep ``Morphology.joint_torque`` (see ``MorphologyEnv._info``); the
+    others get a plain dict, computed at the step (cheaper than deferring one array).
     """
 
     __slots__ = ("_args",)
 
-    def __init__(self, morphology, model, snapshot: _TorqueSnapshot, block: np.ndarray) -> None:
+    def __init__(self, morphology, model, qfrc_actuator: np.ndarray, block: np.ndarray) -> None:
         super().__init__()
-        self._args = (morphology, model, snapshot, block)
+        self._args = (morphology, model, qfrc_actuator, block)
+
+    @classmethod
+    def _make(cls, args: tuple) -> "ActuatorInfo":
+        """``ActuatorInfo(*args)`` without the Python-level ``__init__`` call (the env's path)."""
+        info = dict.__new__(cls)
+        info._args = args
+        return info
 
     def _fill(self) -> None:
         args = self._args
         if args is not None:
-            morphology, model, snapshot, block = args
-            dict.update(self, morphology.actuator_info(model, snapshot, block))
+            morphology, model, qfrc_actuator, block = args
+            dict.update(self, morphology.actuator_info(model, _TorqueSnapshot(qfrc_actuator), block))
             self._args = None
 
     @property
@@ -129,6 +137,9 @@ class ActuatorInfo(dict):
     __ior__ = _read_only
 
 
+_make_actuator_info = ActuatorInfo._make
+
+
 class MorphologyEnv(gym.Env):
     """A body, an actuator morphology and a task, as one Gymnasium environment.
 
@@ -149,8 +160,8 @@ class MorphologyEnv(gym.Env):
     (``joint_torque`` per joint in N m and, for muscles, ``activation``, ``length``,
     ``velocity``, ``force`` per muscle in action order, all at the instant of the observation;
     the muscle arrays share memory with the observation vector, so copy before mutating either).
-    ``info["actuator"]`` is a read-only :class:`ActuatorInfo` mapping that computes its arrays
-    on first access (same values whenever read); ``dict(info["actuator"])`` makes a plain dict.
+    For the muscles, ``info["actuator"]`` is a read-only :class:`ActuatorInfo` (a dict that
+    computes its arrays on first access, same values whenever read); ``dict(...)`` copies it.
 
     ``reset(options={"goal": (x, y)})`` fixes the goal of a reaching task (evaluation on fixed
     goals); the random stream advances as in any reset.
@@ -239,7 +250,9 @@ class MorphologyEnv(gym.Env):
         self._low, self._high = low, high
 
         self._health = HealthMonitor()
-        self._lazy_actuator = type(morphology).joint_torque is Morphology.joint_torque
+        # lazy where it pays: the muscles' five arrays (a one-array dict is cheaper built)
+        self._lazy_actuator = (type(morphology).joint_torque is Morphology.joint_torque
+                               and type(morphology).actuator_info is not Morphology.actuator_info)
         self._diverged = False
         self._last_obs = np.zeros(start)
         self._last_distance = float("nan")
@@ -336,8 +349,8 @@ class MorphologyEnv(gym.Env):
 
     def _info(self, terms: dict[str, float], task_info: dict[str, Any], obs: np.ndarray) -> dict[str, Any]:
         if self._lazy_actuator:
-            actuator = ActuatorInfo(self.morphology, self.model,
-                                    _TorqueSnapshot(self.data.qfrc_actuator.copy()), obs[self._morph_slice])
+            actuator = _make_actuator_info((self.morphology, self.model, self.data.qfrc_actuator.copy(),
+                                            obs[self._morph_slice]))
         else:
             actuator = self.morphology.actuator_info(self.model, self.data, obs[self._morph_slice])
         info = {"reward_terms": terms, **task_info, "diverged": False, "actuator": actuator}
