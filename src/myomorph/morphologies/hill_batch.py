@@ -38,8 +38,8 @@ from myomorph.morphologies import hill_kernels as hk
 from myomorph.morphologies.hill import HillMuscle
 from myomorph.optim.rollout import Trajectories
 
-# integrators that mj_step1 / mj_step2 reproduce (MuJoCo's RK4 is not split)
 _VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
+# integrators that mj_step1 / mj_step2 reproduce (MuJoCo's RK4 is not split)
 _SPLIT = tuple(getattr(mujoco.mjtIntegrator, f"mjINT_{k}") for k in ("EULER", "IMPLICIT", "IMPLICITFAST"))
 
 
