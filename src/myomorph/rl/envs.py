@@ -111,8 +111,9 @@ class EnvGroup(gym.Env):
         rewards = np.empty(count, np.float32)
         terminated = np.zeros(count, np.uint8)
         truncated = np.zeros(count, np.uint8)
+        scaled = self.rescale(actions)  # one affine map of the whole (K, act_dim) block
         for i, env in enumerate(self.envs):
-            obs, reward, term, trunc, _ = env.step(self.rescale(actions[i]))
+            obs, reward, term, trunc, _ = env.step(scaled[i])
             next_obs[i], rewards[i] = obs, reward
             terminated[i], truncated[i] = bool(term), bool(trunc)
             if term or trunc:
