@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import myomorph
-from myomorph.envs.base import ActuatorInfo
+from myomorph.envs.actuator_info import ActuatorInfo
 
 # one env per morphology and body (the task does not change info["actuator"])
 IDS = sorted({i for i in myomorph.list_envs() if i.startswith("myomorph/ArmReachPrecise-")}

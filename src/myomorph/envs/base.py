@@ -8,134 +8,13 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from myomorph.envs.actuator_info import ActuatorInfo
 from myomorph.health import HealthMonitor, disable_autoreset
 from myomorph.models import BodyModel
 from myomorph.morphologies import Morphology, make_morphology
 from myomorph.morphologies.base import fast_index
 from myomorph.tasks import Task
 from myomorph.terms import ObsTerm
-
-
-class _TorqueSnapshot:
-    """The one ``MjData`` field the base ``Morphology.joint_torque`` reads, as of one step."""
-
-    __slots__ = ("qfrc_actuator",)
-
-    def __init__(self, qfrc_actuator: np.ndarray) -> None:
-        self.qfrc_actuator = qfrc_actuator
-
-
-def _read_only(self, *args, **kwargs):
-    raise TypeError("info['actuator'] is read-only; copy it with dict(info['actuator'])")
-
-
-class ActuatorInfo(dict):
-    """``info["actuator"]``: a read-only mapping whose arrays are computed on first access.
-
-    Building the arrays (``morphology.actuator_info``) at every step costs learners that never
-    read them; this mapping keeps what they are computed from (the observation block, which is
-    fresh memory, and a copy of ``data.qfrc_actuator`` taken at the step) and computes them the
-    first time a key, ``len``, iteration, ``items()`` or ``dict(...)`` asks. The values are bit
-    for bit those ``morphology.actuator_info(model, data, block)`` returned at that step,
-    whenever they are read.
-
-    It is a ``dict`` subclass so that code testing ``isinstance(value, dict)`` (Gymnasium's
-    vector envs, which stack the arrays per key) treats it as before; C code that reads a dict's
-    storage directly without calling a method sees it empty until something has asked for it.
-    Mutating methods raise ``TypeError``. Used for morphologies that extend ``actuator_info``
-    (the muscles) and keep ``Morphology.joint_torque`` (see ``MorphologyEnv._info``); the
-    others get a plain dict, computed at the step (cheaper than deferring one array).
-    """
-
-    __slots__ = ("_args",)
-
-    def __init__(self, morphology, model, qfrc_actuator: np.ndarray, block: np.ndarray) -> None:
-        super().__init__()
-        self._args = (morphology, model, qfrc_actuator, block)
-
-    @classmethod
-    def _make(cls, args: tuple) -> "ActuatorInfo":
-        """``ActuatorInfo(*args)`` without the Python-level ``__init__`` call (the env's path)."""
-        info = dict.__new__(cls)
-        info._args = args
-        return info
-
-    def _fill(self) -> None:
-        args = self._args
-        if args is not None:
-            morphology, model, qfrc_actuator, block = args
-            dict.update(self, morphology.actuator_info(model, _TorqueSnapshot(qfrc_actuator), block))
-            self._args = None
-
-    @property
-    def computed(self) -> bool:
-        """Whether the arrays have been computed yet."""
-        return self._args is None
-
-    def __getitem__(self, key):
-        self._fill()
-        return dict.__getitem__(self, key)
-
-    def __iter__(self):
-        self._fill()
-        return dict.__iter__(self)
-
-    def __len__(self) -> int:
-        self._fill()
-        return dict.__len__(self)
-
-    def __contains__(self, key) -> bool:
-        self._fill()
-        return dict.__contains__(self, key)
-
-    def __eq__(self, other) -> bool:
-        self._fill()
-        return dict.__eq__(self, other)
-
-    def __ne__(self, other) -> bool:
-        self._fill()
-        return dict.__ne__(self, other)
-
-    __hash__ = None
-
-    def __repr__(self) -> str:
-        self._fill()
-        return dict.__repr__(self)
-
-    def __reduce__(self):  # pickles (e.g. through AsyncVectorEnv) as the plain dict
-        self._fill()
-        return dict, (dict(self.items()),)
-
-    def __or__(self, other):
-        self._fill()
-        return dict.__or__(self, other)
-
-    def __ror__(self, other):
-        self._fill()
-        return dict.__ror__(self, other)
-
-    def keys(self):
-        self._fill()
-        return dict.keys(self)
-
-    def values(self):
-        self._fill()
-        return dict.values(self)
-
-    def items(self):
-        self._fill()
-        return dict.items(self)
-
-    def get(self, key, default=None):
-        self._fill()
-        return dict.get(self, key, default)
-
-    def copy(self) -> dict:
-        self._fill()
-        return dict(dict.items(self))
-
-    __setitem__ = __delitem__ = pop = popitem = clear = update = setdefault = _read_only
-    __ior__ = _read_only
 
 
 _make_actuator_info = ActuatorInfo._make
