@@ -47,7 +47,7 @@ OC_FAMILIES = sorted(name for name, entry in TASKS.items() if entry.task(**entry
 
 
 def test_oc_families_are_known():
-    assert OC_FAMILIES == ["ArmHillBallHit", "ArmHillSmoothReach"]
+    assert OC_FAMILIES == ["ArmHillBallHit", "ArmHillSmoothReach", "FullBodyJump", "FullBodySquat"]
 
 
 @pytest.mark.parametrize("family", OC_FAMILIES)

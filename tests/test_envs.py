@@ -74,7 +74,11 @@ REWARD_TERMS = {
     "ArmReach": {"distance", "effort", "constant"},
     "ArmHillSmoothReach": {"angle", "velocity", "jerk"},
     "ArmHillBallHit": {"hit_speed", "miss_distance"},
+    "FullBodySquat": {"angle", "velocity"},
+    "FullBodyJump": {"height", "drift"},
 }
+# tasks that report no hand/goal distance (the jump has no target)
+NO_DISTANCE = ("FullBodyJump",)
 
 
 @pytest.mark.parametrize("env_id", ALL)
@@ -87,13 +91,14 @@ def test_info_reports_named_terms_and_actuator_quantities(env_id):
     assert len(expected) == 1, f"add {task}'s reward terms to REWARD_TERMS"
     assert set(info["reward_terms"]) >= expected[0]
     assert reward == pytest.approx(sum(info["reward_terms"].values()))
-    assert info["diverged"] is False and info["distance"] > 0
+    assert info["diverged"] is False
+    assert task.startswith(NO_DISTANCE) or info["distance"] > 0
     act = info["actuator"]
-    assert act["joint_torque"].shape == (2,)
+    assert act["joint_torque"].shape == (len(env.unwrapped.body.joints),)
     dofs = [env.unwrapped.model.joint(j).dofadr[0] for j in env.unwrapped.body.joints]  # not the ball's
     np.testing.assert_allclose(act["joint_torque"], env.unwrapped.data.qfrc_actuator[dofs], atol=1e-9)
     if "muscle" in env_id:
-        n_muscles = env.action_space.shape[0]  # 4 on ArmMuJoCo, 6 on ArmHill
+        n_muscles = len(env.unwrapped.morphology.command_names())  # 4 on ArmMuJoCo, 6 on ArmHill, 20 on FullBody
         for key in ("activation", "length", "velocity", "force"):
             assert act[key].shape == (n_muscles,)
         layout = dict(env.unwrapped.obs_layout)

@@ -143,14 +143,21 @@ def joint_kind(joint: str) -> str:
     return joint[:-2] if joint.endswith(("_r", "_l")) else joint
 
 
+#: Left element -> right twin (joints and leg muscle tendons): symmetric commands drive the left
+#: leg with the right leg's (``make_morphology(name, symmetric=True)``).
+MIRROR = {**{f"{k}_l": f"{k}_r" for k in ("ankle", "knee", "hip")}, **{f"{m}_l": f"{m}_r" for m in LEG_MUSCLES}}
+
+
 def full_body() -> BodyModel:
-    """The FullBody: 8 controlled hinges (:data:`JOINTS`), 20 muscle tendons, 1 ms RK4, 10 ms control."""
+    """The FullBody: 8 controlled hinges (:data:`JOINTS`), 20 muscle tendons, 1 ms RK4, 10 ms control;
+    left leg mirrored to the right (:data:`MIRROR`)."""
     return BodyModel(
         xml_path=ASSETS / "full_body.xml",
         joints=JOINTS,
         sites=dict(SITES),
         tendons=TENDONS,
         frame_skip=FRAME_SKIP,
+        mirror=dict(MIRROR),
     )
 
 
@@ -266,6 +273,7 @@ __all__ = [
     "FRAME_SKIP",
     "JOINTS",
     "LEG_MUSCLES",
+    "MIRROR",
     "MUSCLE_TABLE",
     "PUBLISHED_MOMENT_ARMS",
     "SHANK_LENGTH",

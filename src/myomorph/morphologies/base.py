@@ -88,6 +88,11 @@ class Morphology(abc.ABC):
         """Names of the MuJoCo actuators this morphology added, in action order."""
 
     # --- action ------------------------------------------------------------------------
+    def command_names(self) -> list[str]:
+        """Names of the entries of the full control vector (:meth:`action_bounds`), in order;
+        the actuators' by default (the Hill muscle with constant lever arms: its muscles)."""
+        return self.actuator_names()
+
     @abc.abstractmethod
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the full control vector (one entry per actuator)."""
@@ -95,9 +100,9 @@ class Morphology(abc.ABC):
     def configure_commands(self, body: BodyModel) -> None:
         """Resolve the symmetric command map after :meth:`build` (a no-op unless ``symmetric``).
 
-        The element of an actuator is the controlled joint or tendon its name starts with; an
-        actuator on a left element of ``body.mirror`` takes the command of the actuator named
-        the same on the right element.
+        The element of a control entry (:meth:`command_names`) is the controlled joint or tendon
+        its name starts with; an entry on a left element of ``body.mirror`` takes the command of
+        the entry named the same on the right element.
 
         Raises:
             ValueError: if ``symmetric`` is set but the body mirrors nothing, or an actuator's
@@ -108,7 +113,7 @@ class Morphology(abc.ABC):
             return
         if not body.mirror:
             raise ValueError(f"{self.name}: symmetric=True needs a body with mirrored elements (BodyModel.mirror)")
-        names = self.actuator_names()
+        names = self.command_names()
         elements = sorted(set(body.joints) | set(body.tendons), key=len, reverse=True)
         source = []
         for name in names:

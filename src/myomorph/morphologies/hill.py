@@ -359,6 +359,10 @@ class HillMuscle(Morphology):
             return [f"{j}_hill_torque" for j in self._joints]
         return list(self._tendons)
 
+    def command_names(self) -> list[str]:
+        """The muscles (one stimulation each), also with constant lever arms (joint actuators)."""
+        return list(self._tendons)
+
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         super().bind(model, data)
         n = len(self._tendons)
