@@ -8,7 +8,10 @@ and without it:
 * :class:`AddedMass` / :func:`dynamic_load`: extra mass fixed to a body (the hand, the forearm);
 * :class:`ChaoticLoad`: a ball swinging on a cable from the hand;
 * :class:`RandomForces`: random generalised forces on chosen joints at random control steps
-  (driven by :class:`Perturbed` while stepping, not a model edit).
+  (driven by :class:`Perturbed` while stepping, not a model edit);
+* :class:`HipForce`: a force on the pelvis during a time window (paper Fig. 9), applied by the
+  env itself while stepping (``timed_force``), so a plant built with ``perturbations=[...]``
+  feels it and a prediction model built without it does not.
 """
 
 from __future__ import annotations
@@ -339,3 +342,73 @@ class RandomForceDriver:
     def after_step(self, data: mujoco.MjData) -> None:
         """Remove the push (restore ``qfrc_applied`` as it was before the step)."""
         data.qfrc_applied[self.dofs] = self._saved
+
+
+@dataclass(frozen=True)
+class HipForce:
+    """A world-frame force on a body (default the pelvis) for ``start <= t < stop`` (paper Fig. 9).
+
+    The env applies it while stepping (``MorphologyEnv`` calls :meth:`timed_force` once and
+    the driver around every control step): during each control step that starts inside the
+    window the force is added to the body's ``xfrc_applied`` at its centre of mass, and removed
+    after it. The window's ends should be multiples of the control step (the default
+    0.45..0.5 s is 5 steps of 10 ms). It is not a model edit: ``apply`` only checks the body.
+    Batched simulators (``mujoco.rollout``, the Hill batch) do not apply it; they refuse envs
+    that carry one.
+
+    The paper gives F_pert's size and direction only in its figure; our grid
+    (``fig9_squat_mpc_force``): forward, backward and downward, 150 to 600 N (an impulse of 7.5
+    to 30 N s, 0.1 to 0.4 m/s on the 75 kg body).
+
+    Args:
+        force: (Fx, Fy, Fz) in N, world frame (x forward, y left, z up).
+        body: the body pushed.
+        start, stop: the window (s of simulated time since reset).
+    """
+
+    force: tuple[float, float, float] = (300.0, 0.0, 0.0)
+    body: str = "pelvis"
+    start: float = 0.45
+    stop: float = 0.5
+
+    def __post_init__(self) -> None:
+        f = np.asarray(self.force, dtype=float)
+        if f.shape != (3,) or not np.isfinite(f).all():
+            raise ValueError(f"HipForce: force must be a finite (Fx, Fy, Fz), got {self.force!r}")
+        object.__setattr__(self, "force", tuple(float(x) for x in f))
+        if not (np.isfinite(self.start) and np.isfinite(self.stop) and 0 <= self.start < self.stop):
+            raise ValueError(f"HipForce: need 0 <= start < stop, got start={self.start!r}, stop={self.stop!r}")
+
+    def apply(self, spec: mujoco.MjSpec) -> None:
+        if spec.body(self.body) is None:
+            raise ValueError(f"HipForce: the model has no body {self.body!r}")
+
+    def timed_force(self, model: mujoco.MjModel) -> "TimedForceDriver":
+        """The driver the env calls around every control step."""
+        return TimedForceDriver(self, model.body(self.body).id)
+
+
+class TimedForceDriver:
+    """Applies a :class:`HipForce` to one env: ``before_step`` / ``after_step`` around each control step.
+
+    Attributes:
+        active: whether the force acted on the last control step.
+    """
+
+    def __init__(self, force: HipForce, body: int) -> None:
+        self.spec, self.body = force, body
+        self._force = np.asarray(force.force, dtype=float)
+        self._saved = np.zeros(3)
+        self.active = False
+
+    def before_step(self, data: mujoco.MjData) -> None:
+        """Add the force if this control step starts inside the window (1e-9 s tolerance)."""
+        t = float(data.time)
+        self.active = self.spec.start - 1e-9 <= t < self.spec.stop - 1e-9
+        self._saved = data.xfrc_applied[self.body, :3].copy()
+        if self.active:
+            data.xfrc_applied[self.body, :3] = self._saved + self._force
+
+    def after_step(self, data: mujoco.MjData) -> None:
+        """Restore ``xfrc_applied`` as it was before the step."""
+        data.xfrc_applied[self.body, :3] = self._saved

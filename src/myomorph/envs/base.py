@@ -52,7 +52,9 @@ class MorphologyEnv(gym.Env):
         timestep: physics time step (s); default the model's.
         frame_skip: physics steps per control step; default the body's.
         divergence_penalty: the reward of a step on which the simulation diverged.
-        perturbations: model edits such as :class:`~myomorph.perturbations.AddedMass`.
+        perturbations: model edits such as :class:`~myomorph.perturbations.AddedMass`; those with
+            a ``timed_force(model)`` method (:class:`~myomorph.perturbations.HipForce`) also act
+            while stepping (their drivers are in ``timed_forces``).
         render_mode: ``"rgb_array"`` or None.
     """
 
@@ -101,6 +103,8 @@ class MorphologyEnv(gym.Env):
         self.model = spec.compile()
         disable_autoreset(self.model)
         self.data = mujoco.MjData(self.model)
+        # perturbations that act while stepping (HipForce): driven around every control step
+        self.timed_forces = [p.timed_force(self.model) for p in perturbations if hasattr(p, "timed_force")]
         morphology.bind(self.model, self.data)
         task.bind(self.model, body)
         self.dt = self.model.opt.timestep * self.frame_skip
@@ -160,6 +164,8 @@ class MorphologyEnv(gym.Env):
         control = morph.expand(control)
         morph.apply_action(model, data, control)
         problem = None
+        for timed in self.timed_forces:
+            timed.before_step(data)
         if morph.python_step:
             for _ in range(self.frame_skip):
                 morph.update_forces(model, data)
@@ -170,6 +176,8 @@ class MorphologyEnv(gym.Env):
                     break
         else:
             mujoco.mj_step(model, data, nstep=self.frame_skip)
+        for timed in reversed(self.timed_forces):
+            timed.after_step(data)
         if problem is None:
             self._forward()  # its checks also see the last physics step's state
             problem = self._health.check_state(data)

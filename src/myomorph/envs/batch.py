@@ -72,6 +72,8 @@ class NativeBatch:
         self.env = _unwrap(env)
         if self.env.morphology.python_step:
             raise ValueError(f"morphology {self.env.morphology.name!r} steps in Python; use EnvLoop or ProcessPoolBatch")
+        if self.env.timed_forces:
+            raise ValueError("the env carries forces that act while stepping (HipForce); use EnvLoop")
         self._bounds = StateBounds(self.env.model)
         self.env.reset(seed=seed)
         model = self.env.model
@@ -223,6 +225,8 @@ def make_simulator(env_args: dict[str, Any], seed: int = 0, workers: int | None 
     threads here: the Python between MuJoCo calls holds the GIL)."""
     env = make_env(**env_args)
     n = workers or os.cpu_count() or 1
+    if env.timed_forces:  # forces applied while stepping: only the env's own step has them
+        return EnvLoop(env, seed)
     if not env.morphology.python_step:
         return NativeBatch(env, seed, nthread=n)
     if n > 1:

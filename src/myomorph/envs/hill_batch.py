@@ -55,6 +55,8 @@ class HillBatch:
         env = getattr(env, "unwrapped", env)
         if not isinstance(env, MorphologyEnv) or not env.morphology.has_batch_kernel:
             raise TypeError(f"HillBatch needs a myomorph env whose morphology has a batch kernel (hill), got {env!r}")
+        if env.timed_forces:
+            raise ValueError("HillBatch: the env carries forces that act while stepping (HipForce); use EnvLoop")
         self.env, self.seed = env, seed
         self._bounds = StateBounds(env.model)
         self._datas: list[mujoco.MjData] = []

@@ -95,6 +95,10 @@ class Spec:
         where_grid = {k: f"[grid].{k}" for k in grid}
         fn = get_learner(self.learner)
         defaults, config_class = learner_defaults(fn), learner_config(fn)
+        config0 = dict(defaults or {})
+        if defaults is not None and hasattr(config_class, "optional_defaults"):
+            # optional fields (absent from the resolved config at their default) may be set too
+            defaults = {**defaults, **config_class.optional_defaults()}
         for key, value in self.quick.items():
             if key == "seeds":
                 if quick:
@@ -107,7 +111,6 @@ class Spec:
                 _check_value(self, defaults, key, value, f"[quick].{key}")  # checked always
                 if quick:
                     base[key], where_base[key] = value, f"[quick].{key}"
-        config0 = dict(defaults or {})
         for key, value in base.items():
             config0[key] = _check_value(self, defaults, key, value, where_base[key])
         if self.cells:

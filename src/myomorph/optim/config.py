@@ -18,12 +18,21 @@ import typing
 from dataclasses import dataclass
 from typing import Any
 
+from myomorph.perturbations import AddedMass, HipForce
+
 INTERPOLATIONS = ("hold", "linear")
 """How open-loop controls go between knots (:class:`~myomorph.optim.controls.KnotControls`)."""
 
 
 class TypedConfig:
-    """Shared behaviour of the frozen config dataclasses: ``from_dict``, ``to_dict``, ``replace``."""
+    """Shared behaviour of the frozen config dataclasses: ``from_dict``, ``to_dict``, ``replace``.
+
+    Fields named in ``OPTIONAL`` are left out of ``to_dict`` (and ``defaults``) while at their
+    default: fields added later keep the resolved configs, and so the run ids, of existing runs
+    (``optional_defaults`` lists them, for spec checks).
+    """
+
+    OPTIONAL: typing.ClassVar[tuple[str, ...]] = ()
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]):
@@ -43,8 +52,15 @@ class TypedConfig:
         return cls(**{key: _coerce(cls.__name__, key, hints[key], value) for key, value in values.items()})
 
     def to_dict(self) -> dict[str, Any]:
-        """The config as a plain JSON- and TOML-friendly dict (tuples become lists)."""
-        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        """The config as a plain JSON- and TOML-friendly dict (tuples become lists); ``OPTIONAL``
+        fields only where they differ from their default."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)
+                if not (f.name in self.OPTIONAL and getattr(self, f.name) == f.default)}
+
+    @classmethod
+    def optional_defaults(cls) -> dict[str, Any]:
+        """The ``OPTIONAL`` fields at their defaults (plain values)."""
+        return {f.name: _plain(f.default) for f in dataclasses.fields(cls) if f.name in cls.OPTIONAL}
 
     def replace(self, **changes: Any):
         """A copy with some fields changed (validated like ``from_dict``)."""
@@ -168,7 +184,9 @@ class OCConfig(TypedConfig):
 @dataclass(frozen=True)
 class MPCConfig(OCConfig):
     """CMA-ES warm start (the :class:`OCConfig` fields), then model predictive control on a plant
-    that may carry an unknown load (the ``mpc`` learner; paper Section 4.2, Figs. 7 and 13)."""
+    that may carry an unknown load or hip force (the ``mpc`` learner; paper Section 4.2, Figs. 7, 9 and 13)."""
+
+    OPTIONAL: typing.ClassVar[tuple[str, ...]] = ("hip_force", "hip_force_body", "hip_force_window")
 
     t_pred: float = 0.3
     """Prediction horizon (s)."""
@@ -182,6 +200,13 @@ class MPCConfig(OCConfig):
     """The plant's body that carries the load."""
     load_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     """Position of the load in that body's frame (m)."""
+    hip_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """World-frame force (N) on the plant's ``hip_force_body`` during ``hip_force_window``,
+    unknown to the prediction model (:class:`~myomorph.perturbations.HipForce`); zeros = none."""
+    hip_force_body: str = "pelvis"
+    """The plant's body that ``hip_force`` pushes."""
+    hip_force_window: tuple[float, float] = (0.45, 0.5)
+    """When ``hip_force`` acts (s since reset): start <= t < stop (paper Fig. 9: 0.45 to 0.5 s)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -190,6 +215,18 @@ class MPCConfig(OCConfig):
         _check(name, self.knot > 0, f"knot must be positive, got {self.knot!r}")
         _check(name, self.maxeval >= 0, f"maxeval must be >= 0 (0: 2n + 1 + 20), got {self.maxeval!r}")
         _check(name, self.load_mass >= 0, f"load_mass must be >= 0, got {self.load_mass!r}")
+        _check(name, all(math.isfinite(f) for f in self.hip_force), f"hip_force must be finite, got {self.hip_force!r}")
+        _check(name, 0 <= self.hip_force_window[0] < self.hip_force_window[1],
+               f"hip_force_window must be (start, stop) with 0 <= start < stop, got {self.hip_force_window!r}")
+
+    def plant_perturbations(self) -> list:
+        """The plant's unknown perturbations: the load (``load_mass``) and the hip force, where set."""
+        out = []
+        if self.load_mass > 0:
+            out.append(AddedMass(self.load_body, self.load_mass, tuple(self.load_pos)))
+        if any(self.hip_force):
+            out.append(HipForce(tuple(self.hip_force), self.hip_force_body, *self.hip_force_window))
+        return out
 
 
 __all__ = ["INTERPOLATIONS", "MPCConfig", "OCConfig", "TypedConfig"]

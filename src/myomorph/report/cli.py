@@ -1,4 +1,4 @@
-"""``myomorph mpc-curves`` and ``myomorph robustness``: figures of finished sweeps (read only)."""
+"""``myomorph mpc-curves``, ``squat-force`` and ``robustness``: figures of finished sweeps (read only)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,13 @@ def _mpc_curves(args) -> int:
     return 0
 
 
+def _squat_force(args) -> int:
+    from myomorph.report.squat_force import plot_sweep
+
+    print(f"figure: {plot_sweep(args.sweep_dir, args.out, args.by)}")
+    return 0
+
+
 def _robustness(args) -> int:
     from myomorph.report.robustness import plot_sweep  # imports torch (through myomorph.rl)
 
@@ -20,12 +27,18 @@ def _robustness(args) -> int:
 
 
 def add_cli(subparsers) -> None:
-    """Add ``mpc-curves`` and ``robustness`` to the main CLI."""
+    """Add ``mpc-curves``, ``squat-force`` and ``robustness`` to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/mpc_cost_over_time.png)")
     p.add_argument("--by", default="morphology", help="grid axis drawn as lines")
     p.set_defaults(func=_mpc_curves)
+
+    p = subparsers.add_parser("squat-force", help="hip height and cost over time of a hip-force MPC sweep (Fig. 9)")
+    p.add_argument("sweep_dir")
+    p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/squat_hip_force.png)")
+    p.add_argument("--by", default="morphology", help="grid axis drawn as lines")
+    p.set_defaults(func=_squat_force)
 
     p = subparsers.add_parser("robustness", help="trajectory figure of a sweep's fixed-goal load evaluations")
     p.add_argument("sweep_dir")
