@@ -279,3 +279,22 @@ def test_shipped_full_body_specs_expand():
         "muscle", "torque", "muscle-no-fl", "muscle-const-r", "muscle-no-fv", "muscle-no-actdyn"}
     # the optional MPC fields stay out of other specs' resolved configs (their run ids are unchanged)
     assert all("hip_force" not in r.config for r in load_spec("fig7_mpc").expand())
+
+
+def test_squat_force_figure_from_saved_files(tmp_path):
+    import json
+
+    from myomorph.report.squat_force import plot_sweep
+
+    for morph, force in (("muscle", [0.0, 0.0, 0.0]), ("torque", [600.0, 0.0, 0.0]), ("muscle", [600.0, 0.0, 0.0])):
+        run = tmp_path / f"{morph}_{force[0]:g}"
+        run.mkdir()
+        config = {"task": "FullBodySquat", "morphology": morph, "hip_force": force, "hip_force_window": [0.45, 0.5]}
+        (run / "config.json").write_text(json.dumps({"cell": {"morphology": morph, "hip_force": force},
+                                                     "config": config}))
+        np.savez(run / "mpc_trajectory.npz", hip_height=np.linspace(0.94, 0.8, 91), cost_over_time=np.arange(1.0, 91.0),
+                 dt=0.01)
+    out = plot_sweep(tmp_path, tmp_path / "fig.png")
+    assert out.exists() and out.stat().st_size > 10_000
+    with pytest.raises(FileNotFoundError):
+        plot_sweep(tmp_path / "muscle_0")  # a run directory, not a sweep
