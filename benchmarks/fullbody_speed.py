@@ -14,6 +14,13 @@ For the Hill-muscle and the torque FullBody (symmetric legs, the registered
   generations (a generation's cost does not depend on its number), and the output says which.
 
 The muscle / torque ratio of the run times is the issue's target (muscle within 3x).
+
+Measured 2026-12-15 on the shared 2-core machine (load 14.8 from other jobs, so absolute rates
+are low; rerun both in one call before comparing), ``--workers 2 --generations 3 --rounds 2``::
+
+    muscle  generation of 36 squats:     2.6 rollouts/s | CMA-ES 36 x 3:    38.9 s (best cost 172.59) -> 36 x 100 extrapolated:  1295.2 s
+    torque  generation of 36 squats:     5.6 rollouts/s | CMA-ES 36 x 3:    19.1 s (best cost 582.93) -> 36 x 100 extrapolated:   636.4 s
+    muscle / torque run time: 2.04x (target <= 3x: met)
 """
 
 from __future__ import annotations
