@@ -181,7 +181,7 @@ def _check_overrides(name: str, value: Any) -> HillParams | dict[str, Any]:
 
 
 def muscle_parameters(names: Sequence[str], L_min, L_max, overrides: Mapping[str, Any] | None = None,
-                      base: str = "mus01") -> HillParamsArray:
+                      base: str = "mus01", *, L_rest=None, rest_slack: float | None = None) -> HillParamsArray:
     """Per-muscle parameters by the rule of the module docstring, with overrides.
 
     Args:
@@ -189,6 +189,13 @@ def muscle_parameters(names: Sequence[str], L_min, L_max, overrides: Mapping[str
         L_min, L_max: tendon length range of each muscle over the joint ranges [m].
         overrides: per muscle a :class:`HillParams` (taken as is) or a mapping of fields.
         base: shape parameter set, ``"mus01"`` (paper supplement) or ``"standard"``.
+        L_rest: tendon length of each muscle at the rest posture [m] (needed with ``rest_slack``).
+        rest_slack: if given, the relaxed-posture rule (docs/models.md): a muscle whose fibre
+            at the rest posture, ``(L_rest - l_SEE0) / l_opt``, lies above
+            ``L_PEE0 - rest_slack`` gets ``L_PEE0 = fibre + rest_slack`` and ``F_PEE`` scaled
+            so that its PEE stiffness ``K_PEE`` is the base set's (the same passive curve,
+            shifted to start ``rest_slack`` l_opt beyond the rest posture). Fields given in
+            ``overrides`` win.
 
     Raises:
         ValueError: naming the muscle and field (missing F_max, invalid values, a tendon whose
@@ -224,11 +231,28 @@ def muscle_parameters(names: Sequence[str], L_min, L_max, overrides: Mapping[str
         fields.update(given)
         if "dF_SEE0" not in given:
             fields["dF_SEE0"] = 0.4 * fields["F_max"]
+        if rest_slack is not None and not {"L_PEE0", "F_PEE"} & set(given):
+            fields.update(_slack_pee(name, float(L_rest[i]), fields, base, float(rest_slack)))
         try:
             out.append(_BASES[base](**fields))
         except ValueError as err:
             raise ValueError(f"hill: muscle {name!r}: {err}") from None
     return stack_params(out)
+
+
+def _slack_pee(name: str, L_rest: float, fields: Mapping[str, Any], base: str, margin: float) -> dict[str, float]:
+    """``L_PEE0``, ``F_PEE`` of the relaxed-posture rule for one muscle (:func:`muscle_parameters`)."""
+    shape = _BASES[base](**dict(fields))
+    fibre = (L_rest - shape.l_SEE0) / shape.l_opt
+    if fibre + margin <= shape.L_PEE0:
+        return {}
+    L0 = fibre + margin
+    top = 1.0 + shape.dW_des  # where F_PEE is the PEE force in units of F_max
+    if not L0 < top:
+        raise ValueError(
+            f"hill: muscle {name!r}: its fibre at the rest posture ({fibre:.3f} l_opt) plus rest_slack "
+            f"({margin}) reaches 1 + dW_des = {top:.3f}; shorten the fibre (l_SEE0) or lower rest_slack")
+    return {"L_PEE0": L0, "F_PEE": shape.F_PEE * ((top - L0) / (top - shape.L_PEE0)) ** shape.nu_PEE}
 
 
 class HillMuscle(Morphology):
@@ -253,6 +277,10 @@ class HillMuscle(Morphology):
         coupling: ``"average"`` (default): apply the muscle force averaged over each physics
             step; ``"start"``: apply F_MTU at the start of the step (``ctrl = -F_MTU``; first
             order, see the module docstring).
+        rest_slack: the relaxed-posture rule (:func:`muscle_parameters`): every PEE starts at
+            least this far (in l_opt) beyond the muscle's fibre length at the rest posture
+            (the model's qpos0), so that the relaxed body is not lifted by passive force.
+            Default None (the base set's PEE). ArmHill's muscle envs use 0.05.
 
     After the env is built, ``params`` holds the resolved :class:`~myomorph.muscles.HillParamsArray`,
     ``parameter_table()`` the per-muscle numbers and ``state`` the muscle state (gamma, l_CE).
@@ -274,8 +302,12 @@ class HillMuscle(Morphology):
         constant_lever_arms: bool = False,
         grid: int = 25,
         coupling: str = "average",
+        rest_slack: float | None = None,
     ) -> None:
         super().__init__()
+        if rest_slack is not None and not (isinstance(rest_slack, (int, float)) and 0.0 <= rest_slack < 1.0):
+            raise ValueError(f"hill: rest_slack must be None or a number in [0, 1) (units of l_opt), got {rest_slack!r}")
+        self.rest_slack = None if rest_slack is None else float(rest_slack)
         if params is not None and not isinstance(params, Mapping):
             raise ValueError(f"hill: params must map tendon names to parameters, got {type(params).__name__}")
         self._overrides = {str(k): _check_overrides(str(k), v) for k, v in (params or {}).items()}
@@ -373,8 +405,11 @@ class HillMuscle(Morphology):
                        (self._overrides.get(t, {}) for t in self._tendons)):
                 raise
             self.length_ranges = None
-        lmin, lmax = (self.length_ranges[0], self.length_ranges[1]) if self.length_ranges else (np.zeros(n),) * 2
-        self.params = muscle_parameters(self._tendons, lmin, lmax, self._overrides, self.base)
+        lmin, lmax, lrest = self.length_ranges if self.length_ranges else (np.zeros(n),) * 3
+        if self.rest_slack is not None and self.length_ranges is None:
+            raise ValueError("hill: rest_slack needs the tendon length ranges (joints with finite ranges)")
+        self.params = muscle_parameters(self._tendons, lmin, lmax, self._overrides, self.base,
+                                        L_rest=lrest, rest_slack=self.rest_slack)
         if self.flags & hk.ABLATE_FV and np.any((self.params.D_SE <= 0) | (self.params.R_SE <= 0)):
             raise ValueError("hill: ablate 'fv' needs D_SE > 0 and R_SE > 0 (the damper sets the CE velocity)")
         self._P = pack_params(self.params)

@@ -26,13 +26,12 @@ W_DTHETA = 1.0
 W_JERK = 1e-6  # our choice; 1.0 is the literal Eq. 10 (see the module docstring)
 DURATION = 0.9  # s
 COST_TERMS = ("angle", "velocity", "jerk")
-#: Where every morphology starts (rad, shoulder and elbow): the rest posture of ArmHill's Hill
-#: muscles at zero stimulation (their passive flexors lift the hanging arm there; measured by
-#: simulating u = 0 for 15 s from q = 0). Starting at q = 0 instead, the muscle arm is out of
-#: balance and swings up on its own: its first control step alone then costs about 200 (half of
-#: a typical optimised total) in jerk, which no control can avoid and which the torque arm,
-#: at rest at q = 0, never pays.
-REST_POSTURE = (0.591, 0.453)
+#: Where every morphology starts (rad, shoulder and elbow): the hanging arm, q = 0, at rest. The
+#: Hill-muscle arm hangs there at zero stimulation (its passive elements are slack at q = 0: the
+#: relaxed-posture rule, docs/models.md), so the task asks for the full 90/90 deg movement.
+#: (Before that rule the muscle arm's stretched flexors lifted it to (0.591, 0.453) rad, and the
+#: task started every morphology there.)
+REST_POSTURE = (0.0, 0.0)
 
 
 def _pair(name: str, value) -> np.ndarray:

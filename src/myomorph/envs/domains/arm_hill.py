@@ -5,12 +5,18 @@ from myomorph.models import arm_hill
 from myomorph.tasks import BallHit, SmoothReach
 
 MORPHOLOGIES = ("muscle", "torque", "pd")
+#: The relaxed-posture rule of ArmHill's Hill muscles (docs/models.md, "The relaxed arm hangs"):
+#: every parallel elastic element starts 0.05 l_opt beyond the muscle's fibre length at the
+#: hanging posture q = 0, so that with u = 0 the arm hangs (passive joint torque there about
+#: 0.1 N m instead of 37 / 10 N m; tests/test_armhill_relaxed.py).
+REST_SLACK = 0.05
+MUSCLE = {"rest_slack": REST_SLACK}
 #: The Hill-muscle variants of the paper's Fig. 11 (Suppl. G.1): one muscle property switched off.
 ABLATIONS = {
-    "muscle-no-fl": {"ablate": ("fl",)},
-    "muscle-no-fv": {"ablate": ("fv",)},
-    "muscle-no-actdyn": {"ablate": ("activation",)},
-    "muscle-const-r": {"constant_lever_arms": True},
+    "muscle-no-fl": {**MUSCLE, "ablate": ("fl",)},
+    "muscle-no-fv": {**MUSCLE, "ablate": ("fv",)},
+    "muscle-no-actdyn": {**MUSCLE, "ablate": ("activation",)},
+    "muscle-const-r": {**MUSCLE, "constant_lever_arms": True},
 }
 #: Torque limits of ArmHill's torque, PD and pd-gains envs (shoulder, elbow; N m), matched to the
 #: highest joint torques the Hill-muscle arm produced in its optimised movements, as the paper
@@ -24,6 +30,7 @@ TAU_MAX = (47.0, 23.0)
 #: 0.5 kg m^2 (arm straight), the elbow's 0.1 kg m^2.
 PD_GAINS = {"kp": (150.0, 60.0), "kd": (17.0, 5.0)}
 MORPHOLOGY_DEFAULTS = {
+    "muscle": MUSCLE,
     "torque": {"tau_max": TAU_MAX},
     "pd": {"tau_max": TAU_MAX, **PD_GAINS},
     "pd-gains": {"tau_max": TAU_MAX},
