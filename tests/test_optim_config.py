@@ -23,7 +23,9 @@ OLD_MPC_EXTRA = {"t_pred": 0.3, "knot": 0.1, "maxeval": 0, "load_mass": 0.0, "lo
 
 def test_defaults_are_the_learners_former_defaults():
     assert OCConfig.defaults() == OLD_OC_DEFAULTS
-    assert MPCConfig.defaults() == {**OLD_OC_DEFAULTS, **OLD_MPC_EXTRA}
+    # tail = "plan" (issue 9: MPC closes the loop) changed what an MPC run computes, so its run
+    # ids change on purpose: a greedy-window run directory is not resumed as a closed-loop one
+    assert MPCConfig.defaults() == {**OLD_OC_DEFAULTS, **OLD_MPC_EXTRA, "tail": "plan"}
 
 
 def test_every_field_has_a_docstring():

@@ -182,6 +182,10 @@ class MPCConfig(OCConfig):
     """The plant's body that carries the load."""
     load_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
     """Position of the load in that body's frame (m)."""
+    tail: str = "plan"
+    """What follows the optimised window in each prediction: ``"plan"``, the rest of the current
+    plan to the episode's end (the whole episode is scored; never worse than the warm start on
+    the nominal plant), or ``"none"`` (greedy: scored to the window's end). ``optim/mpc.py``."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -190,6 +194,7 @@ class MPCConfig(OCConfig):
         _check(name, self.knot > 0, f"knot must be positive, got {self.knot!r}")
         _check(name, self.maxeval >= 0, f"maxeval must be >= 0 (0: 2n + 1 + 20), got {self.maxeval!r}")
         _check(name, self.load_mass >= 0, f"load_mass must be >= 0, got {self.load_mass!r}")
+        _check(name, self.tail in ("plan", "none"), f"tail must be 'plan' or 'none', got {self.tail!r}")
 
 
 __all__ = ["INTERPOLATIONS", "MPCConfig", "OCConfig", "TypedConfig"]

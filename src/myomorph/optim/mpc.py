@@ -14,9 +14,23 @@ t_pred = 0.3 s that is 3 knots per actuator (6 for the torque arm, 18 for six mu
 needs 2n + 1 evaluations to build its first model, so ``maxeval`` defaults to 2n + 1 + 20.
 
 The cost of a candidate is the task's episodic cost of the executed prefix (measured plant
-states) joined with the predicted window, so path costs and terminal-style costs (the ball's
-largest velocity) are both handled; nlopt can return points a round-off outside the bounds,
-which are clipped before reuse.
+states) joined with the prediction, so path costs and terminal-style costs (the ball's largest
+velocity) are both handled; nlopt can return points a round-off outside the bounds, which are
+clipped before reuse.
+
+Closing the loop (``tail="plan"``, the default): a greedy window (``tail="none"``) scores a
+candidate only up to ``t + t_pred`` and ignores what its end state costs afterwards, so it can
+trade the rest of the episode for the next 0.2 s (at the quick budget it made the muscle arm
+worse than its own open-loop plan). With the plan as tail, each candidate is predicted over the
+optimised window *and then the rest of the current plan to the episode's end* (a shrinking
+horizon with the plan as terminal cost-to-go), and scored by the whole episode's cost. Only the
+window's knots are decision variables, so t_pred keeps its meaning (the optimised window). The
+solve starts from delta = 0, which is the current plan itself, and keeps it unless BOBYQA found
+a strictly lower predicted cost. On the nominal plant (prediction model = plant, deterministic)
+the predicted cost of the plan is then exactly the cost it will achieve, so by induction over
+the steps the closed-loop cost is never above the warm-start plan's (tests/test_mpc_closed_loop.py);
+on a perturbed plant each solve re-plans the window from the measured state, with the plan as
+the best guess of what follows.
 """
 
 from __future__ import annotations
@@ -29,7 +43,7 @@ import nlopt
 import numpy as np
 
 from myomorph.envs import make_env
-from myomorph.envs.batch import EnvLoop, NativeBatch, Trajectories
+from myomorph.envs.batch import Trajectories, make_simulator
 from myomorph.optim.config import MPCConfig
 from myomorph.optim.problem import CostFunction, task_cost
 
@@ -59,30 +73,41 @@ def _join(prefix: Trajectories, predicted: Trajectories) -> Trajectories:
     )
 
 
-def _solve_window(predictor, cost: CostFunction, prefix: Trajectories, initial: dict, base: np.ndarray,
-                  per_knot: int, low: np.ndarray, high: np.ndarray, maxeval: int | None,
-                  divergence_penalty: float) -> tuple[np.ndarray, float, int]:
-    """One receding-horizon solve: BOBYQA over corrections of the plan ``base`` (h, n_act) on
-    knots every ``per_knot`` control steps, predicted from the plant state ``initial``.
+TAILS = ("plan", "none")
 
-    Returns the improved window (the plan kept where BOBYQA gives up), the solve's optimum
-    (NaN then) and the evaluations it used.
+
+def _solve_window(predictor, cost: CostFunction, prefix: Trajectories, initial: dict, base: np.ndarray,
+                  h: int, per_knot: int, low: np.ndarray, high: np.ndarray, maxeval: int | None,
+                  divergence_penalty: float) -> tuple[np.ndarray, float, int]:
+    """One receding-horizon solve: BOBYQA over corrections of the plan's first ``h`` steps on
+    knots every ``per_knot`` control steps, predicted from the plant state ``initial`` through
+    all of ``base`` (the window, then the tail that stays fixed; ``base`` may be the window alone).
+
+    Returns the new ``base`` (the plan kept unless a candidate predicted strictly less cost),
+    the predicted cost of what is returned and the evaluations used.
     """
-    h, n_act = base.shape
+    n_act = base.shape[1]
     n_knots = -(-h // per_knot)
     n = n_knots * n_act
     evaluations = 0
+    best = {"value": np.inf, "delta": np.zeros(n)}
 
     def controls_of(delta: np.ndarray) -> np.ndarray:
+        out = base.copy()
         d = np.repeat(delta.reshape(n_knots, n_act), per_knot, axis=0)[:h]
-        return np.clip(base + d * (high - low), low, high)
+        out[:h] = np.clip(base[:h] + d * (high - low), low, high)
+        return out
 
     def objective(delta, grad):
         nonlocal evaluations
         evaluations += 1
-        pred = predictor.simulate(controls_of(np.clip(delta, -1, 1))[None], initial)
+        delta = np.clip(delta, -1, 1)
+        pred = predictor.simulate(controls_of(delta)[None], initial)
         value = float(np.asarray(cost(_join(prefix, pred))[0])[0])
-        return divergence_penalty if pred.diverged[0] or not np.isfinite(value) else value
+        value = divergence_penalty if pred.diverged[0] or not np.isfinite(value) else value
+        if value < best["value"]:  # the first evaluation is delta = 0: the plan itself
+            best["value"], best["delta"] = value, delta.copy()
+        return value
 
     opt = nlopt.opt(nlopt.LN_BOBYQA, n)
     opt.set_lower_bounds(-np.ones(n))
@@ -91,11 +116,12 @@ def _solve_window(predictor, cost: CostFunction, prefix: Trajectories, initial: 
     opt.set_maxeval(maxeval or 2 * n + 1 + 20)
     opt.set_min_objective(objective)
     try:
-        best = np.clip(opt.optimize(np.zeros(n)), -1, 1)
-        optimum = float(opt.last_optimum_value())
-    except (nlopt.RoundoffLimited, RuntimeError):  # keep the plan when BOBYQA gives up
-        best, optimum = np.zeros(n), float("nan")
-    return controls_of(best), optimum, evaluations
+        opt.optimize(np.zeros(n))
+    except (nlopt.RoundoffLimited, RuntimeError):  # keep the best point seen when BOBYQA gives up
+        pass
+    if evaluations == 0:
+        objective(np.zeros(n), None)
+    return controls_of(best["delta"]), best["value"], evaluations
 
 
 def closed_loop(
@@ -109,6 +135,7 @@ def closed_loop(
     cost: CostFunction | None = None,
     divergence_penalty: float = MPCConfig.divergence_penalty,
     progress: Callable[[int, int], None] | None = None,
+    tail: str = MPCConfig.tail,
 ) -> MPCResult:
     """Run MPC on a plant from its reset state (defaults: :class:`~myomorph.optim.config.MPCConfig`'s).
 
@@ -123,15 +150,20 @@ def closed_loop(
         cost: the episodic cost; default the task's ``episode_cost``.
         divergence_penalty: finite cost of a diverged prediction.
         progress: called with (step, steps).
+        tail: ``"plan"`` (default): predict each candidate window followed by the rest of the
+            plan to the episode's end and score the whole episode; ``"none"``: predict and
+            score only up to the window's end (greedy). See the module docstring.
     """
     if not t_pred > 0 or not knot > 0:
         raise ValueError(f"t_pred and knot must be positive, got {t_pred!r}, {knot!r}")
+    if tail not in TAILS:
+        raise ValueError(f"tail must be one of {TAILS}, got {tail!r}")
     model_env = make_env(**env_args)
     plant = make_env(**(plant_args or env_args))
     if plant.action_space.shape != model_env.action_space.shape:
         raise ValueError("plant and prediction model must have the same action space")
     cost = cost or task_cost(model_env)
-    predictor = EnvLoop(model_env, seed) if model_env.morphology.python_step else NativeBatch(model_env, seed, nthread=1)
+    predictor = make_simulator(env_args, seed, workers=1)  # rollout / the Hill batch kernel: exact, one thread
     low, high = model_env.action_space.low, model_env.action_space.high
     plan = np.clip(np.array(plan, dtype=float), low, high)
     steps = plan.shape[0]
@@ -148,12 +180,13 @@ def closed_loop(
         h = min(horizon, steps - k)
         prefix = Trajectories(np.array(qpos)[None], np.array(qvel)[None], np.array(sens)[None],
                               np.array([diverged]), control_dt)
+        end = steps if tail == "plan" else k + h
         window, solve_cost, used = _solve_window(
-            predictor, cost, prefix, plant.get_sim_state(), plan[k:k + h], per_knot, low, high, maxeval,
+            predictor, cost, prefix, plant.get_sim_state(), plan[k:end], h, per_knot, low, high, maxeval,
             divergence_penalty)
         evaluations += used
         solve_costs.append(solve_cost)
-        plan[k:k + h] = window
+        plan[k:end] = window
         applied[k] = plan[k]
         info = plant.step(applied[k])[4]
         diverged = diverged or info["diverged"]

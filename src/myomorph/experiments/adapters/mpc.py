@@ -40,7 +40,7 @@ def run_mpc(config: dict, run) -> dict:
     result = closed_loop(
         args, plan, t_pred=cfg.t_pred, knot=cfg.knot, maxeval=cfg.maxeval or None,
         plant_args=plant, seed=cfg.reset_seed, cost=cost, divergence_penalty=cfg.divergence_penalty,
-        progress=lambda k, n: run.progress(k, n, unit="mpc step"),
+        progress=lambda k, n: run.progress(k, n, unit="mpc step"), tail=cfg.tail,
     )
     np.savez(run.run_dir / "mpc_trajectory.npz", qpos=result.trajectory.qpos[0], qvel=result.trajectory.qvel[0],
              controls=result.controls, open_loop_qpos=open_loop.qpos[0], plan=plan,
@@ -49,5 +49,6 @@ def run_mpc(config: dict, run) -> dict:
         "warm_start_cost": warm.best_cost, "open_loop_cost_on_plant": open_loop_cost,
         "mpc_cost": result.cost, "mpc_evaluations": result.evaluations, "mpc_wall_time": result.wall_time,
         "warm_start_evaluations": warm.evaluations, "load_mass": cfg.load_mass,
+        "mpc_minus_open_loop": result.cost - open_loop_cost,
         "diverged": bool(result.trajectory.diverged[0]),
     }

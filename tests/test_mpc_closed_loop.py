@@ -1,0 +1,55 @@
+"""MPC closes the loop (optim/mpc.py, tail="plan"): never worse than its warm-start plan on the
+nominal plant, better than the plan run open loop on a plant with an unknown load."""
+
+import numpy as np
+import pytest
+
+from myomorph.envs import make_env
+from myomorph.envs.batch import EnvLoop
+from myomorph.optim.mpc import closed_loop
+from myomorph.optim.problem import task_cost
+from myomorph.perturbations import AddedMass
+
+STEPS = 30  # a 0.3 s prefix of the reach keeps the test small; the cost sums over its steps
+
+
+def _plan(morphology):
+    """A fixed, smooth but poor warm start: flexor-biased ramps (muscle) / torque ramps (torque)."""
+    t = np.linspace(0.0, 1.0, STEPS)[:, None]
+    if morphology == "muscle":  # SF, SE, EF, EE, BF, BE
+        return np.clip(np.array([0.5, 0.05, 0.4, 0.05, 0.3, 0.05]) * (0.5 + t), 0.0, 1.0)
+    return np.array([0.35, 0.2]) * (1.2 - 0.5 * t)  # torque actions in [-1, 1] (x tau_max)
+
+
+def _open_loop_cost(args, plant, plan, seed):
+    cost = task_cost(make_env(**args))
+    return float(np.asarray(cost(EnvLoop(make_env(**plant), seed).simulate(plan[None]))[0])[0])
+
+
+@pytest.mark.parametrize("morphology", ["muscle", "torque"])
+def test_nominal_mpc_is_never_worse_than_its_plan(morphology):
+    args = {"task": "ArmHillSmoothReach", "morphology": morphology}
+    plan = _plan(morphology)
+    warm = _open_loop_cost(args, args, plan, seed=3)
+    result = closed_loop(args, plan, t_pred=0.1, maxeval=6, seed=3)
+    assert result.cost <= warm + 1e-9 * abs(warm)
+    assert result.cost < warm  # and a poor plan is improved
+    # each solve's predicted cost is non-increasing: the plan it keeps is the one it predicted
+    solves = np.array(result.solve_costs)
+    assert np.all(np.diff(solves) <= 1e-9 * np.abs(solves[1:]))
+    assert solves[-1] == pytest.approx(result.cost, rel=1e-12)
+
+
+@pytest.mark.parametrize("morphology", ["muscle", "torque"])
+def test_loaded_mpc_beats_the_plan_run_open_loop(morphology):
+    args = {"task": "ArmHillSmoothReach", "morphology": morphology}
+    plant = {**args, "perturbations": [AddedMass("forearm", 2.0, (0.17, 0.0, 0.0))]}
+    plan = _plan(morphology)
+    open_loop = _open_loop_cost(args, plant, plan, seed=3)
+    result = closed_loop(args, plan, t_pred=0.1, maxeval=6, seed=3, plant_args=plant)
+    assert result.cost < open_loop
+
+
+def test_tail_is_checked():
+    with pytest.raises(ValueError, match="tail"):
+        closed_loop({"task": "ArmHillSmoothReach", "morphology": "torque"}, _plan("torque"), tail="terminal")
