@@ -24,7 +24,7 @@ from myomorph.report import report
 from .backends import BACKENDS
 from .learners import LearnerError
 from .runner import run_spec
-from .spec import SpecError, available_specs
+from .spec import BUDGETS, SpecError, available_specs
 
 __all__ = ["add_cli", "main", "report", "run_spec"]
 
@@ -33,7 +33,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         result = run_spec(args.spec, Path(args.out), quick=args.quick, backend=args.backend,
                           workers=args.workers, address=args.address,
-                          retry_failed=not args.skip_failed)
+                          retry_failed=not args.skip_failed, budget=args.budget)
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -56,8 +56,24 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    try:
+        page = reproduce(Path(args.out), args.budget, specs=args.specs, backend=args.backend,
+                         workers=args.workers, address=args.address, run=not args.report_only)
+    except (SpecError, LearnerError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: run the same command again to resume", file=sys.stderr)
+        return 130
+    print(page)
+    return 0
+
+
 def add_cli(subparsers) -> None:
-    """Add the ``run`` and ``report`` commands to an argparse subparsers object."""
+    """Add the ``run``, ``report`` and ``reproduce`` commands to an argparse subparsers object."""
     run = subparsers.add_parser(
         "run", help="run (or resume) an experiment sweep",
         description="Run every run of a spec that is not finished: finished runs are skipped, "
@@ -66,7 +82,10 @@ def add_cli(subparsers) -> None:
     run.add_argument("spec", help="a spec file (.toml) or the name of a shipped spec")
     run.add_argument("--out", default="runs", metavar="DIR",
                      help="output root; the sweep goes to DIR/<name>[-quick] (default: runs)")
-    run.add_argument("--quick", action="store_true", help="apply the spec's [quick] overrides")
+    run.add_argument("--quick", action="store_true", help="apply the spec's [quick] overrides (= --budget quick)")
+    run.add_argument("--budget", choices=BUDGETS, default=None,
+                     help="the spec's budget table: quick, medium or paper (default: paper; the "
+                          "sweep goes to DIR/<name>[-quick|-medium])")
     run.add_argument("--backend", choices=BACKENDS, default="process",
                      help="where runs execute (default: process)")
     run.add_argument("--workers", type=int, default=None, metavar="N",
@@ -84,6 +103,22 @@ def add_cli(subparsers) -> None:
     rep.add_argument("--out", default=None, metavar="DIR",
                      help="where to write the report (default: DIR/report)")
     rep.set_defaults(func=_cmd_report)
+
+    rp = subparsers.add_parser(
+        "reproduce", help="run every study spec at a budget and write the claims page",
+        description="Run (or resume) every shipped study spec at the budget, report each sweep and "
+                    "write OUT/reproduce-<budget>.md: links to every figure and the claims table.")
+    rp.add_argument("--budget", choices=BUDGETS, default="quick",
+                    help="each spec's budget table (default: quick)")
+    rp.add_argument("--out", default="runs", metavar="DIR", help="output root (default: runs)")
+    rp.add_argument("--backend", choices=BACKENDS, default="process", help="where runs execute")
+    rp.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs")
+    rp.add_argument("--address", default=None, metavar="ADDR", help="Ray cluster address")
+    rp.add_argument("--specs", nargs="+", default=None, metavar="SPEC",
+                    help="only these specs (default: every study spec)")
+    rp.add_argument("--report-only", action="store_true",
+                    help="compute nothing: report the sweeps in DIR and evaluate the claims")
+    rp.set_defaults(func=_cmd_reproduce)
 
 
 def main(argv: list[str] | None = None) -> int:

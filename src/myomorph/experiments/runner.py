@@ -32,7 +32,7 @@ from . import store
 from .backends import BACKENDS, WorkerDied, make_backend
 from .context import RunContext
 from .learners import get_learner, learner_report_defaults
-from .spec import RunSpec, Spec, load_spec
+from .spec import RunSpec, Spec, load_spec, resolve_budget
 
 
 @dataclass
@@ -164,11 +164,12 @@ def sweep_statuses(runs: list[RunSpec], sweep_dir: Path) -> list[RunStatus]:
 
 
 def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
-                 report: dict) -> SweepResult:
-    result = SweepResult(spec.sweep_name(quick), sweep_dir, quick, sweep_statuses(runs, sweep_dir))
+                 report: dict, budget: str | None = None) -> SweepResult:
+    budget = resolve_budget(quick, budget)
+    result = SweepResult(spec.sweep_name(budget=budget), sweep_dir, quick, sweep_statuses(runs, sweep_dir))
     store.atomic_write_json(sweep_dir / "sweep.json", {
         "name": result.name, "spec": spec.name, "description": spec.description,
-        "learner": spec.learner, "quick": quick, "axes": list(spec.grid),
+        "learner": spec.learner, "quick": quick, "budget": budget, "axes": list(spec.grid),
         "spec_sha256": hashlib.sha256(spec.text.encode()).hexdigest(), "updated": time.time(),
         "report": report, "counts": result.counts,
         "runs": [{"run_id": r.run_id, "cell": r.cell, "seed": r.seed, "status": r.status,
@@ -190,14 +191,17 @@ def _log_to_stderr(msg: str) -> None:
 
 def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
              backend: str = "process", workers: int | None = None, address: str | None = None,
-             *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr
-             ) -> SweepResult:
-    """Run (or continue) a sweep into ``OUT/<spec name>[-quick]/`` and return its status.
+             *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr,
+             budget: str | None = None) -> SweepResult:
+    """Run (or continue) a sweep into ``OUT/<spec name>[-quick|-medium]/`` and return its status.
 
     Args:
         spec: a spec path, a shipped spec's name, or a ``Spec``.
         out: the output root.
-        quick: apply the spec's ``[quick]`` overrides (the sweep goes to ``<name>-quick``).
+        quick: apply the spec's ``[quick]`` overrides (the sweep goes to ``<name>-quick``);
+            the same as ``budget="quick"``.
+        budget: ``quick``, ``medium`` or ``paper`` (default: ``paper``, or ``quick`` with
+            ``quick=True``): the spec's override table of that name.
         backend: ``serial``, ``process`` (local pool, the default) or ``ray``.
         workers: pool size / local Ray cluster CPUs (default: all cores).
         address: Ray cluster address (``ray.init(address=...)``); None starts a local one
@@ -209,9 +213,11 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
         raise ValueError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
     log = log or (lambda msg: None)
     spec = load_spec(spec)
-    runs = spec.expand(quick)
+    budget = resolve_budget(quick, budget)
+    quick = budget == "quick"
+    runs = spec.expand(budget=budget)
     report = {**learner_report_defaults(get_learner(spec.learner)), **spec.report}
-    sweep_dir = Path(out) / spec.sweep_name(quick)
+    sweep_dir = Path(out) / spec.sweep_name(budget=budget)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     store.atomic_write_bytes(sweep_dir / "spec.toml", spec.text.encode())
     by_id = {r.run_id: r for r in runs}
@@ -220,9 +226,9 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
     todo = [st for st in statuses if st.status not in skip]
     found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses)
                       .counts.items() if n)
-    log(f"{spec.sweep_name(quick)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
+    log(f"{spec.sweep_name(budget=budget)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
         f"skipped, {len(todo)} to compute on {backend} -> {sweep_dir}")
-    _write_sweep(spec, sweep_dir, quick, runs, report)
+    _write_sweep(spec, sweep_dir, quick, runs, report, budget)
     invocation = uuid.uuid4().hex
     tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation) for st in todo]
     finished, last_write, max_rounds = 0, time.monotonic(), len(tasks)
@@ -246,10 +252,10 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
                                                     if "wall_s" in outcome else "")
                     log(f"[{finished}/{len(todo)}] {run_dir.name}: {outcome['status']} {note}")
                     if time.monotonic() - last_write > 1.0:
-                        _write_sweep(spec, sweep_dir, quick, runs, report)
+                        _write_sweep(spec, sweep_dir, quick, runs, report, budget)
                         last_write = time.monotonic()
                 tasks = retry
     finally:
-        result = _write_sweep(spec, sweep_dir, quick, runs, report)
+        result = _write_sweep(spec, sweep_dir, quick, runs, report, budget)
     log(str(result))
     return result

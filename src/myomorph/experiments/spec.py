@@ -12,9 +12,13 @@ Example::
     [grid]                       # cartesian product of these arrays
     morphology = ["muscle", "torque"]
     sigma = [0.05, 0.1, 0.2, 0.5, 0.7]
-    [quick]                      # overrides applied with --quick: "seeds", learner config
-    generations = 10             # keys (new value) or [grid] axes (new array)
-    seeds = [1, 2]
+    [quick]                      # overrides applied with --budget quick (alias --quick):
+    generations = 10             # "seeds", learner config keys (new value) or [grid] axes
+    seeds = [1, 2]               # (new array)
+    [medium]                     # the same for --budget medium (a few hours here at most)
+    generations = 40
+    [paper]                      # optional, for --budget paper: the paper's full budget,
+                                 # [base] and [grid] as they are unless this table says more
     [report]                     # optional; defaults come from the learner
     metrics = ["best_cost"]      # metrics.csv columns to plot
     x = "evaluations"            # x column (default: the row number)
@@ -22,8 +26,9 @@ Example::
     panels = ["sigma"]           #   if present, else the first axis); panels: the others
     logy = true
 
-Each run's config is: learner defaults <- [base] <- ([quick]) <- grid cell; its id is a
-readable prefix of the cell values and seed plus a hash of (learner, config, seed).
+Each run's config is: learner defaults <- [base] <- ([quick] | [medium] | [paper]) <- grid cell;
+its id is a readable prefix of the cell values and seed plus a hash of (learner, config, seed).
+The sweep of budget ``paper`` is ``OUT/<name>``, the others ``OUT/<name>-<budget>``.
 """
 
 from __future__ import annotations
@@ -41,7 +46,8 @@ from typing import Any
 
 from .learners import get_learner, learner_config, learner_defaults
 
-TOP_KEYS = ("name", "description", "learner", "seeds", "base", "grid", "quick", "report")
+BUDGETS = ("quick", "medium", "paper")
+TOP_KEYS = ("name", "description", "learner", "seeds", "base", "grid", *BUDGETS, "report")
 REPORT_KEYS = {"metrics": list, "x": str, "lines": str, "panels": list, "logy": bool}
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -76,37 +82,49 @@ class Spec:
     grid: dict = field(default_factory=dict)
     quick: dict = field(default_factory=dict)
     report: dict = field(default_factory=dict)
+    medium: dict = field(default_factory=dict)
+    paper: dict = field(default_factory=dict)
     source: str = "<spec>"
     text: str = ""
     cells: tuple[dict, ...] = ()  # explicit cells instead of the [grid] product (built in code, e.g. HPO)
 
-    def sweep_name(self, quick: bool = False) -> str:
-        """Directory name of the sweep; quick sweeps live apart from full ones."""
-        return f"{self.name}-quick" if quick else self.name
+    def budget_table(self, budget: str) -> dict:
+        """The overrides of a budget (``quick``, ``medium``, ``paper``)."""
+        return {"quick": self.quick, "medium": self.medium, "paper": self.paper}[check_budget(budget)]
 
-    def expand(self, quick: bool = False) -> list[RunSpec]:
+    def sweep_name(self, quick: bool = False, budget: str | None = None) -> str:
+        """Directory name of the sweep: ``<name>`` for the paper budget, ``<name>-quick`` /
+        ``<name>-medium`` for the others."""
+        budget = resolve_budget(quick, budget)
+        return self.name if budget == "paper" else f"{self.name}-{budget}"
+
+    def expand(self, quick: bool = False, budget: str | None = None) -> list[RunSpec]:
         """All runs (seed-major: every cell for the first seed, then the next seed...).
 
-        Imports the learner (its defaults type-check the config, its config class validates
-        every run's); raises SpecError or LearnerError.
+        ``budget`` (``quick``, ``medium``, ``paper``; ``quick=True`` is ``budget="quick"``)
+        picks the override table. Imports the learner (its defaults type-check the config, its
+        config class validates every run's); raises SpecError or LearnerError.
         """
+        budget = resolve_budget(quick, budget)
         seeds, base, grid = list(self.seeds), dict(self.base), dict(self.grid)
         where_base = {k: f"[base].{k}" for k in base}
         where_grid = {k: f"[grid].{k}" for k in grid}
         fn = get_learner(self.learner)
         defaults, config_class = learner_defaults(fn), learner_config(fn)
-        for key, value in self.quick.items():
-            if key == "seeds":
-                if quick:
-                    seeds = value
-            elif key in grid:
-                _check_axis_values(self, defaults, key, value, f"[quick].{key}")
-                if quick:
-                    grid[key], where_grid[key] = value, f"[quick].{key}"
-            else:
-                _check_value(self, defaults, key, value, f"[quick].{key}")  # checked always
-                if quick:
-                    base[key], where_base[key] = value, f"[quick].{key}"
+        for table in BUDGETS:
+            use = table == budget
+            for key, value in self.budget_table(table).items():
+                if key == "seeds":
+                    if use:
+                        seeds = value
+                elif key in grid:
+                    _check_axis_values(self, defaults, key, value, f"[{table}].{key}")
+                    if use:
+                        grid[key], where_grid[key] = value, f"[{table}].{key}"
+                else:
+                    _check_value(self, defaults, key, value, f"[{table}].{key}")  # checked always
+                    if use:
+                        base[key], where_base[key] = value, f"[{table}].{key}"
         config0 = dict(defaults or {})
         for key, value in base.items():
             config0[key] = _check_value(self, defaults, key, value, where_base[key])
@@ -138,6 +156,23 @@ class Spec:
                 seen.add(run.run_id)
                 runs.append(run)
         return runs
+
+
+def check_budget(budget: str) -> str:
+    """``budget`` if it is one of :data:`BUDGETS`, else ValueError naming them."""
+    if budget not in BUDGETS:
+        raise ValueError(f"unknown budget {budget!r} (choose from {', '.join(BUDGETS)})")
+    return budget
+
+
+def resolve_budget(quick: bool = False, budget: str | None = None) -> str:
+    """The budget of a ``quick`` flag and/or a ``budget`` name (default ``paper``)."""
+    if budget is None:
+        return "quick" if quick else "paper"
+    check_budget(budget)
+    if quick and budget != "quick":
+        raise ValueError(f"--quick is --budget quick; it contradicts budget {budget!r}")
+    return budget
 
 
 def canonical_json(obj: Any) -> str:
@@ -238,23 +273,24 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
     _want(source, "description", data.get("description", ""), str, "a string")
     seeds = _check_seeds(source, "seeds", data["seeds"])
     tables = {}
-    for key in ("base", "grid", "quick", "report"):
+    for key in ("base", "grid", *BUDGETS, "report"):
         tables[key] = data.get(key, {})
         _want(source, f"[{key}]", tables[key], dict, "a table")
-    base, grid, quick, report = (tables[k] for k in ("base", "grid", "quick", "report"))
+    base, grid, report = (tables[k] for k in ("base", "grid", "report"))
     _check_plain(source, "[base]", base)
     for key, values in grid.items():
         _check_axis(source, f"[grid].{key}", values)
         if key in base:
             raise _err(source, f"[grid].{key}", "also set in [base]; set it in one place")
-    for key, value in quick.items():
-        where = f"[quick].{key}"
-        if key == "seeds":
-            _check_seeds(source, where, value)
-        elif key in grid:
-            _check_axis(source, where, value)
-        else:  # a learner config key; checked against the learner's defaults in expand()
-            _check_plain(source, where, value)
+    for table in BUDGETS:
+        for key, value in tables[table].items():
+            where = f"[{table}].{key}"
+            if key == "seeds":
+                _check_seeds(source, where, value)
+            elif key in grid:
+                _check_axis(source, where, value)
+            else:  # a learner config key; checked against the learner's defaults in expand()
+                _check_plain(source, where, value)
     for key, value in report.items():
         if key not in REPORT_KEYS:
             raise _err(source, f"[report].{key}",
@@ -269,8 +305,8 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
         if axis not in grid:
             raise _err(source, f"[report].panels[{i}]", f"{axis!r} is not a [grid] axis")
     return Spec(name=data["name"], learner=data["learner"], seeds=tuple(seeds),
-                description=data.get("description", ""), base=base, grid=grid, quick=quick,
-                report=report, source=source, text=text)
+                description=data.get("description", ""), base=base, grid=grid, quick=tables["quick"],
+                report=report, source=source, text=text, medium=tables["medium"], paper=tables["paper"])
 
 
 def _check_seeds(source: str, where: str, seeds: Any) -> list[int]:

@@ -1,0 +1,273 @@
+"""The claims ledger: the paper's claims as a declarative table, checked against finished sweeps.
+
+Each :class:`Claim` names a study spec, the metric (a ``result.json`` value or the last value of a
+``metrics.csv`` column, per run), the runs it compares (cell filters) and how. :func:`evaluate`
+computes, per group of runs, the IQM with its 95 % stratified bootstrap CI (strata: the grid
+axes the claim does not fix, e.g. the task) and the mean +- std, and a verdict from those
+numbers only (lower is better unless ``higher_is_better``):
+
+* ``less``: A beats B. reproduced if A's CI lies entirely on the better side of B's, not
+  reproduced if entirely on the worse side, else "inconclusive (CIs overlap)";
+* ``not_worse``: A is similar to or better than B. not reproduced only if A's CI lies entirely
+  on B's worse side (overlapping CIs are "similar": reproduced);
+* ``spread_less``: A varies less across ``across`` than B: per seed, the std of the metric over
+  the axis's values is the score, compared as ``less``;
+* ``worst``: A is the worst of A and the groups B: reproduced if A's CI lies on the worse side of
+  every other group's, not reproduced if some group's lies on A's worse side, else inconclusive.
+
+A group with fewer than 2 runs is "inconclusive (n = 1)"; a spread over a single axis value is
+"inconclusive (budget: one <axis> value)". RL claims (``rl=True``) also need runs that learn the
+task: unless every compared group has a run whose mean final hand-goal distance (a
+``*distance*`` metrics column, m) is under ``solved_distance``, the verdict is
+"inconclusive (budget)" with the updates each run got (metrics column ``updates``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from myomorph.report.load import load_sweep
+from myomorph.report.stats import iqm, stratified_bootstrap_ci
+
+KINDS = ("less", "not_worse", "spread_less", "worst")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper (module docstring): ``a`` against ``b`` in study ``spec``."""
+
+    claim: str
+    spec: str
+    kind: str
+    a: dict
+    b: tuple[dict, ...]
+    metric: str = "best_cost"
+    where: dict = field(default_factory=dict)
+    across: str | None = None
+    higher_is_better: bool = False
+    rl: bool = False
+    solved_distance: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"claim {self.claim!r}: unknown kind {self.kind!r} (choose from {KINDS})")
+        if self.kind == "spread_less" and not self.across:
+            raise ValueError(f"claim {self.claim!r}: kind 'spread_less' needs 'across'")
+
+
+M, T = {"morphology": "muscle"}, {"morphology": "torque"}
+SMOOTH, BALL = {"task": "ArmHillSmoothReach"}, {"task": "ArmHillBallHit"}
+ABLATED = ("muscle", "torque", "muscle-no-fl", "muscle-const-r", "muscle-no-actdyn")
+
+#: The arm's claims (issue 9); the Biped and FullBody issues add theirs.
+ARM_CLAIMS: tuple[Claim, ...] = (
+    Claim("Smooth reaching (OC): the muscle arm reaches a lower cost than the torque arm at c = 0.3 s",
+          "fig3_oc", "less", M, (T,), where={**SMOOTH, "c": 0.3}),
+    Claim("Smooth reaching (OC): the muscle arm's cost varies less across control resolutions c",
+          "fig3_oc", "spread_less", M, (T,), where=SMOOTH, across="c"),
+    Claim("Smooth reaching (OC): the muscle arm is robust to CMA-ES's sigma (varies less across sigma)",
+          "fig5_sigma", "spread_less", M, (T,), where={"c": 0.3}, across="sigma"),
+    Claim("Smooth reaching (OC, c = 0.3 s): PD (learned gains) improves on torque",
+          "fig4_pd_oc", "less", {"morphology": "pd-gains"}, (T,)),
+    Claim("Smooth reaching (OC, c = 0.3 s): PD does not improve on the muscle arm",
+          "fig4_pd_oc", "not_worse", M, ({"morphology": "pd-gains"},)),
+    Claim("Precise reaching (RL): the muscle arm is more data-efficient (higher test return at the end)",
+          "fig3_rl_reaching", "less", M, (T,), metric="test_return_mean", where={"task": "ArmReachPrecise"},
+          higher_is_better=True, rl=True),
+    Claim("Fast reaching (RL): the torque arm is similar or better",
+          "fig3_rl_reaching", "not_worse", T, (M,), metric="test_return_mean", where={"task": "ArmReachFast"},
+          higher_is_better=True, rl=True),
+    Claim("Ball serve (OC, c = 0.3 s): the torque arm is similar or better",
+          "fig3_oc", "not_worse", T, (M,), where={**BALL, "c": 0.3}),
+    Claim("MPC (nominal plant): muscle MPC's final cost varies less across t_pred than torque MPC's",
+          "fig7_mpc", "spread_less", M, (T,), metric="mpc_cost", where={"load_mass": 0.0}, across="t_pred"),
+    Claim("MPC (unknown 1 kg load): muscle MPC's final cost varies less across t_pred",
+          "fig7_mpc", "spread_less", M, (T,), metric="mpc_cost", where={"load_mass": 1.0}, across="t_pred"),
+    Claim("MPC under unknown loads 1-5 kg: muscle MPC's final cost varies less across the load",
+          "fig13_mpc_loads", "spread_less", M, (T,), metric="mpc_cost", across="load_mass"),
+    Claim("Robustness (RL): under the chaotic load the muscle policy's test return is higher",
+          "fig8_robustness", "less", M, (T,), metric="test_return_mean", higher_is_better=True, rl=True),
+    Claim("Ablation (OC, c = 0.3 s): removing force-velocity hurts most",
+          "fig11_ablations", "worst", {"morphology": "muscle-no-fv"},
+          tuple({"morphology": m} for m in ABLATED), where={"c": 0.3}),
+    Claim("Time-step ablation (RL): the muscle arm keeps its advantage at the 5 ms physics step",
+          "timestep_ablation", "less", M, (T,), metric="test_return_mean",
+          where={"env_kwargs": {"timestep": 0.005, "frame_skip": 2}}, higher_is_better=True, rl=True),
+)
+
+
+@dataclass
+class Group:
+    """The statistics of one group of runs (or of per-seed spreads)."""
+
+    label: str
+    scores: np.ndarray
+    iqm: float = float("nan")
+    ci: tuple[float, float] = (float("nan"), float("nan"))
+    mean: float = float("nan")
+    std: float = float("nan")
+
+    @property
+    def n(self) -> int:
+        return int(len(self.scores))
+
+    def text(self) -> str:
+        if self.n == 0:
+            return f"{self.label}: no runs"
+        return (f"{self.label}: IQM {_num(self.iqm)} [{_num(self.ci[0])}, {_num(self.ci[1])}], "
+                f"{_num(self.mean)} ± {_num(self.std)}, n = {self.n}")
+
+
+@dataclass
+class ClaimResult:
+    claim: Claim
+    budget: str
+    groups: list[Group]
+    verdict: str
+    note: str = ""
+
+
+def _num(x: float) -> str:
+    if not np.isfinite(x):
+        return "nan"
+    return f"{x:.4g}" if abs(x) < 1e5 else f"{x:.3e}"
+
+
+def _matches(cell: dict, filt: dict) -> bool:
+    return all(cell.get(k) == v for k, v in filt.items())
+
+
+def _label(filt: dict) -> str:
+    return ", ".join(f"{v}" for v in filt.values()) or "all"
+
+
+def group_stats(label: str, strata: list[np.ndarray]) -> Group:
+    """IQM, its 95 % stratified bootstrap CI, mean and std of the pooled strata."""
+    strata = [np.asarray(s, dtype=float) for s in strata if len(s)]
+    scores = np.concatenate(strata) if strata else np.zeros(0)
+    g = Group(label, scores)
+    if g.n:
+        g.iqm = float(iqm(scores))
+        lo, hi = stratified_bootstrap_ci(strata)
+        g.ci = (float(lo), float(hi))
+        g.mean, g.std = float(scores.mean()), float(scores.std())
+    return g
+
+
+def _better(a: Group, b: Group, higher: bool) -> bool:
+    """a's CI entirely on the better side of b's."""
+    return a.ci[0] > b.ci[1] if higher else a.ci[1] < b.ci[0]
+
+
+def verdict(kind: str, a: Group, others: list[Group], higher_is_better: bool = False) -> str:
+    """The verdict of a claim from its groups' statistics (module docstring)."""
+    if min([a.n] + [o.n for o in others]) < 2:
+        return f"inconclusive (n = {min([a.n] + [o.n for o in others])})"
+    if kind in ("less", "spread_less"):
+        b = others[0]
+        hb = higher_is_better and kind == "less"
+        if _better(a, b, hb):
+            return "reproduced"
+        if _better(b, a, hb):
+            return "not reproduced"
+        return "inconclusive (CIs overlap)"
+    if kind == "not_worse":
+        return "not reproduced" if _better(others[0], a, higher_is_better) else "reproduced"
+    if kind == "worst":
+        if all(_better(o, a, higher_is_better) for o in others):
+            return "reproduced"
+        if any(_better(a, o, higher_is_better) for o in others):
+            return "not reproduced"
+        return "inconclusive (CIs overlap)"
+    raise ValueError(f"unknown claim kind {kind!r}")
+
+
+def _strata_key(cell: dict, fixed: set[str]) -> str:
+    return repr(sorted((k, repr(v)) for k, v in cell.items() if k not in fixed))
+
+
+def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
+    """Check one claim against the finished runs of its sweep directory."""
+    sweep_dir = Path(sweep_dir)
+    if not (sweep_dir / "sweep.json").exists():
+        return ClaimResult(claim, budget, [], "not run", f"no sweep {sweep_dir.name}")
+    sweep = load_sweep(sweep_dir)
+    runs = [r for r in sweep.runs if r.status == "done" and _matches(r.cell, claim.where)]
+    filters = [claim.a, *claim.b]
+    fixed = set(claim.where) | {k for f in filters for k in f} | ({claim.across} if claim.across else set())
+    groups = []
+    for filt in filters:
+        members = [r for r in runs if _matches(r.cell, filt)]
+        if claim.kind == "spread_less":
+            values = sorted({repr(r.cell.get(claim.across)) for r in members})
+            by_seed: dict[tuple, list[float]] = {}
+            for r in members:
+                v = r.final(claim.metric)
+                if v is not None:
+                    by_seed.setdefault((r.seed, _strata_key(r.cell, fixed)), []).append(v)
+            if len(values) < 2:
+                return ClaimResult(claim, budget, [], f"inconclusive (budget: one {claim.across} value)",
+                                   f"{len(members)} runs")
+            strata: dict[str, list[float]] = {}
+            for (seed, key), vals in by_seed.items():
+                if len(vals) == len(values):
+                    strata.setdefault(key, []).append(float(np.std(vals)))
+            groups.append(group_stats(f"{_label(filt)} (std across {claim.across})",
+                                      [np.array(v) for v in strata.values()]))
+        else:
+            strata = {}
+            for r in members:
+                v = r.final(claim.metric)
+                if v is not None:
+                    strata.setdefault(_strata_key(r.cell, fixed), []).append(v)
+            groups.append(group_stats(_label(filt), [np.array(v) for v in strata.values()]))
+    note = ""
+    if claim.rl:
+        solved, updates = _rl_progress(runs, filters, claim.solved_distance)
+        note = "updates per run: " + (", ".join(str(u) for u in updates) or "none")
+        if not solved:
+            return ClaimResult(claim, budget, groups, "inconclusive (budget)", note)
+    result = verdict(claim.kind, groups[0], groups[1:], claim.higher_is_better)
+    return ClaimResult(claim, budget, groups, result, note)
+
+
+def _rl_progress(runs, filters, solved_distance: float) -> tuple[bool, list[int]]:
+    """Whether every compared group has a run that solved the task, and the runs' updates."""
+    updates, solved_groups = [], 0
+    for filt in filters:
+        ok = False
+        for r in (r for r in runs if _matches(r.cell, filt)):
+            col = r.column("updates")
+            if col is not None and np.isfinite(col).any():
+                updates.append(int(col[np.isfinite(col)][-1]))
+            for name, values in r.metrics.items():
+                if "distance" in name and np.isfinite(values).any() and values[np.isfinite(values)][-1] < solved_distance:
+                    ok = True
+        solved_groups += ok
+    return solved_groups == len(filters), updates
+
+
+def claims_table(results: list[ClaimResult], link: Any = None) -> list[str]:
+    """Markdown rows: claim | study (budget) | statistic | verdict. ``link(spec)`` gives a
+    relative path to the study's report page (or None)."""
+    lines = ["| claim | study (budget) | statistic (IQM [95 % stratified bootstrap CI], mean ± std, n) | verdict |",
+             "|---|---|---|---|"]
+    for r in results:
+        study = f"{r.claim.spec} ({r.budget})"
+        if link and link(r.claim.spec):
+            study = f"[{r.claim.spec}]({link(r.claim.spec)}) ({r.budget})"
+        stat = "; ".join(g.text() for g in r.groups) or "—"
+        if r.note:
+            stat += f" ({r.note})"
+        metric = r.claim.metric + (", higher is better" if r.claim.higher_is_better and r.claim.kind != "spread_less"
+                                   else ", lower is better")
+        lines.append(f"| {r.claim.claim} | {study} | {metric}: {stat} | {r.verdict} |")
+    return lines
+
+
+__all__ = ["ARM_CLAIMS", "Claim", "ClaimResult", "Group", "KINDS", "claims_table", "evaluate", "group_stats",
+           "verdict"]
