@@ -15,7 +15,7 @@ def _mpc_curves(args) -> int:
 def _robustness(args) -> int:
     from myomorph.report.robustness import plot_sweep  # imports torch (through myomorph.rl)
 
-    print(f"figure: {plot_sweep(Path(args.sweep_dir), args.out, by=args.by)}")
+    print(f"figure: {plot_sweep(Path(args.sweep_dir), args.out, by=args.by, goals=args.goals)}")
     return 0
 
 
@@ -31,4 +31,7 @@ def add_cli(subparsers) -> None:
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/robustness.png)")
     p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
+    p.add_argument("--goals", type=int, default=3, metavar="N",
+                   help="how many of the fixed goals to draw (default 3, as the paper; the runs "
+                        "evaluate robustness_goals of them)")
     p.set_defaults(func=_robustness)

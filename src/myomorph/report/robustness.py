@@ -46,13 +46,16 @@ def plot_trajectories(by_label: dict[str, list[Rollouts]], out: Path, goals_show
     return out
 
 
-def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology") -> Path:
+def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology", goals: int = 3) -> Path:
     """The figure for a sweep of ``mpo`` runs with robustness evaluations: per value of ``by``
     (a grid axis), the run with the best final test return, as the paper shows.
 
     Reads each run directory's ``config.json``, ``result.json`` and ``robustness.npz``; writes
-    ``out`` (default ``SWEEP_DIR/report/robustness.png``).
+    ``out`` (default ``SWEEP_DIR/report/robustness.png``); ``goals``: how many of the fixed
+    goals to draw (the paper shows three; up to the run's ``robustness_goals``).
     """
+    if not (isinstance(goals, int) and goals >= 1):
+        raise ValueError(f"robustness: goals must be a positive integer, got {goals!r}")
     sweep_dir = Path(sweep_dir)
     best: dict[str, tuple[float, Path]] = {}
     for run in sorted(p for p in sweep_dir.iterdir() if (p / "robustness.npz").exists()):
@@ -65,4 +68,5 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology")
     if not best:
         raise FileNotFoundError(f"no run in {sweep_dir} has robustness.npz (set 'robustness' in the spec)")
     out = default_out(sweep_dir, out, "robustness.png")
-    return plot_trajectories({label: load(run / "robustness.npz") for label, (_, run) in best.items()}, out)
+    return plot_trajectories({label: load(run / "robustness.npz") for label, (_, run) in best.items()}, out,
+                             goals_shown=goals)

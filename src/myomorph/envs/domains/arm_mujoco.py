@@ -22,7 +22,20 @@ MORPHOLOGY_DEFAULTS = {
 #: torque-like morphologies (pd, low-pass) take the torque settings, as the paper gives none.
 PAPER_MUSCLE_AGENT = {"lr_actor": 3e-4, "lr_critic": 1e-3, "lr_dual": 2e-2, "clip_actor": 4e-5, "clip_critic": 3e-5}
 PAPER_TORQUE_AGENT = {"lr_actor": 1e-3, "lr_critic": 5e-3, "lr_dual": 8.2e-3, "clip_actor": 7e-6, "clip_critic": 1e-6}
-AGENT_PRESETS = {"paper": {m: PAPER_MUSCLE_AGENT if m == "muscle" else PAPER_TORQUE_AGENT for m in MORPHOLOGIES}}
+#: The released code's update schedule (its arm yamls; REFERENCE.md section 7): batch 256, 1000
+#: env steps between batches, 30 batch iterations: 0.03 updates per env step instead of Table 4's
+#: 1 (50 iterations every 50 steps), about 30x less update cost per env step.
+RELEASED_SCHEDULE = {"batch_size": 256, "steps_between_batches": 1000, "batch_iterations": 30}
+#: Presets by name (``agent_preset`` of the mpo learner; the learner applies the preset's
+#: MPOConfig overrides, then the spec's ``agent`` table on top): "paper" (= "paper-table") is
+#: Table 4's rates with Table 4's schedule (MPOConfig's defaults); "released-code" the same rates
+#: with :data:`RELEASED_SCHEDULE`. Every RL spec names the preset it uses.
+_PAPER = {m: PAPER_MUSCLE_AGENT if m == "muscle" else PAPER_TORQUE_AGENT for m in MORPHOLOGIES}
+AGENT_PRESETS = {
+    "paper": _PAPER,
+    "paper-table": _PAPER,
+    "released-code": {m: {**rates, **RELEASED_SCHEDULE} for m, rates in _PAPER.items()},
+}
 
 
 def _reaching(variant: str, description: str) -> TaskEntry:

@@ -1,0 +1,51 @@
+"""The arm's study variants: MPO schedule presets, the jerk-weight spec, chaotic-load sweeps."""
+
+import pytest
+
+from myomorph.envs import agent_preset
+from myomorph.experiments.spec import available_specs, load_spec
+from myomorph.rl.config import MPOConfig
+from myomorph.rl.learner import MPO_DEFAULTS, training_config
+
+
+def test_released_code_preset_is_the_papers_rates_with_the_released_schedule():
+    for morph in ("muscle", "torque", "pd"):
+        paper, released = (agent_preset("ArmReachPrecise", morph, p) for p in ("paper", "released-code"))
+        assert {k: released[k] for k in paper} == paper
+        assert (released["batch_size"], released["steps_between_batches"], released["batch_iterations"]) == (256, 1000, 30)
+    cfg = training_config(dict(MPO_DEFAULTS, task="ArmReachPrecise", morphology="muscle",
+                               agent_preset="released-code", agent={"batch_size": 128}))
+    agent = MPOConfig.from_dict(cfg["agent"])  # the spec's agent table wins over the preset
+    assert agent.batch_size == 128 and agent.steps_between_batches == 1000 and agent.batch_iterations == 30
+    # updates per env step: Table 4's schedule 50 / 50 = 1, the released one 30 / 1000
+    table4 = MPOConfig()
+    assert table4.batch_iterations / table4.steps_between_batches == 1.0
+    assert agent.batch_iterations / agent.steps_between_batches == pytest.approx(0.03)
+
+
+def test_every_rl_spec_names_its_preset():
+    for name in available_specs():
+        spec = load_spec(name)
+        if spec.learner == "mpo":
+            assert spec.base.get("agent_preset") in ("paper", "paper-table", "released-code"), name
+
+
+def test_jerk_weight_spec():
+    runs = load_spec("jerk_weight").expand()
+    assert sorted({r.config["task_kwargs"]["w_jerk"] for r in runs}) == [1e-7, 1e-6, 1e-5]
+    assert {r.config["morphology"] for r in runs} == {"muscle", "torque"}
+
+
+@pytest.mark.parametrize("name, masses", [("actuators_30nm", [0.5, 1.0, 1.5, 2.0]), ("actuators_60nm", [1.0, 2.0, 3.0, 4.0])])
+def test_chaotic_load_sweeps(name, masses):
+    run = load_spec(name).expand()[0]
+    assert [r["mass"] for r in run.config["robustness"]] == masses
+    assert all(r["kind"] == "chaotic" for r in run.config["robustness"])
+    assert run.config["robustness_goals"] == 10
+
+
+def test_robustness_figure_checks_the_goal_count(tmp_path):
+    from myomorph.report.robustness import plot_sweep
+
+    with pytest.raises(ValueError, match="goals"):
+        plot_sweep(tmp_path, goals=0)
