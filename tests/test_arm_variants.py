@@ -49,3 +49,22 @@ def test_robustness_figure_checks_the_goal_count(tmp_path):
 
     with pytest.raises(ValueError, match="goals"):
         plot_sweep(tmp_path, goals=0)
+
+
+def test_muscle_curve_figure(tmp_path):
+    import mujoco
+    import numpy as np
+
+    from myomorph.report.muscle_curves import curve_data, plot_muscle_curves
+
+    d = curve_data()
+    # the engine curves are MuJoCo's own: mju_muscleGain / mju_muscleBias with range (0, 1),
+    # length range (0, 1) (so L = length), force 1, lmin 0.5, lmax 1.6, vmax 1.5, fpmax 1.3, fvmax 1.2
+    prm = np.array([0.0, 1.0, 1.0, 200.0, 0.5, 1.6, 1.5, 1.3, 1.2])
+    lr = np.array([0.0, 1.0])
+    for i in range(0, len(d["L"]), 25):
+        assert -mujoco.mju_muscleGain(d["L"][i], 0.0, lr, 1.0, prm) == pytest.approx(d["fl_engine"][i], abs=1e-12)
+        assert -mujoco.mju_muscleBias(d["L"][i], lr, 1.0, prm) == pytest.approx(d["fp_engine"][i], abs=1e-12)
+    assert d["fv"][np.argmin(abs(d["V"]))] == pytest.approx(1.0, abs=1e-2)
+    path = plot_muscle_curves(tmp_path / "c.png")
+    assert path.stat().st_size > 10_000

@@ -19,8 +19,15 @@ def _robustness(args) -> int:
     return 0
 
 
+def _muscle_curves(args) -> int:
+    from myomorph.report.muscle_curves import plot_muscle_curves
+
+    print(f"figure: {plot_muscle_curves(args.out)}")
+    return 0
+
+
 def add_cli(subparsers) -> None:
-    """Add ``mpc-curves`` and ``robustness`` to the main CLI."""
+    """Add ``mpc-curves``, ``robustness`` and ``muscle-curves`` to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/mpc_cost_over_time.png)")
@@ -35,3 +42,7 @@ def add_cli(subparsers) -> None:
                    help="how many of the fixed goals to draw (default 3, as the paper; the runs "
                         "evaluate robustness_goals of them)")
     p.set_defaults(func=_robustness)
+
+    p = subparsers.add_parser("muscle-curves", help="the MuJoCo muscle's FL / FV / FP curves (Suppl. Fig. 16)")
+    p.add_argument("--out", default="muscle_curves.png", help="PNG path (default muscle_curves.png)")
+    p.set_defaults(func=_muscle_curves)
