@@ -68,3 +68,29 @@ def test_muscle_curve_figure(tmp_path):
     assert d["fv"][np.argmin(abs(d["V"]))] == pytest.approx(1.0, abs=1e-2)
     path = plot_muscle_curves(tmp_path / "c.png")
     assert path.stat().st_size > 10_000
+
+
+def test_hpo_figures_from_hpo_json(tmp_path):
+    import json
+
+    import numpy as np
+
+    from myomorph.report.hpo import plot_hpo, relative_scores
+
+    rng = np.random.default_rng(0)
+    its = []
+    for k in range(7):
+        sets = [{"agent.lr_actor": float(10 ** rng.uniform(-4, -2)), "agent.clip_actor": float(10 ** rng.uniform(-7, -4))}
+                for _ in range(6)]
+        scores = [float(-2000 + 100 * k + rng.normal(0, 50)) for _ in sets]
+        scores[0] = None if k == 0 else scores[0]  # a failed run
+        its.append({"iteration": k, "sets": sets, "scores": scores, "complete": True})
+    best = max(s for it in its for s in it["scores"] if s is not None)
+    (tmp_path / "hpo.json").write_text(json.dumps({"iterations": its, "best": {"score": best, "set": {}}}))
+    worst, top = relative_scores(json.loads((tmp_path / "hpo.json").read_text()))
+    assert top == best and worst == min(s for it in its for s in it["scores"] if s is not None)
+    paths = plot_hpo(tmp_path)
+    assert [p.name for p in paths] == ["hpo_histograms.png", "hpo_radar.png"]
+    assert all(p.stat().st_size > 5000 for p in paths)
+    with pytest.raises(FileNotFoundError, match="hpo.json"):
+        plot_hpo(tmp_path / "none")

@@ -26,8 +26,21 @@ def _muscle_curves(args) -> int:
     return 0
 
 
+def _hpo_report(args) -> int:
+    from myomorph.report.hpo import plot_hpo
+
+    try:
+        paths = plot_hpo(args.search_dir, args.out, tuple(args.iterations))
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"error: {exc}")
+        return 2
+    for path in paths:
+        print(f"figure: {path}")
+    return 0
+
+
 def add_cli(subparsers) -> None:
-    """Add ``mpc-curves``, ``robustness`` and ``muscle-curves`` to the main CLI."""
+    """Add ``mpc-curves``, ``robustness``, ``muscle-curves`` and ``hpo-report`` to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/mpc_cost_over_time.png)")
@@ -46,3 +59,9 @@ def add_cli(subparsers) -> None:
     p = subparsers.add_parser("muscle-curves", help="the MuJoCo muscle's FL / FV / FP curves (Suppl. Fig. 16)")
     p.add_argument("--out", default="muscle_curves.png", help="PNG path (default muscle_curves.png)")
     p.set_defaults(func=_muscle_curves)
+
+    p = subparsers.add_parser("hpo-report", help="histograms and radar plots of a CEM search (Fig. 6, Suppl. Fig. 14)")
+    p.add_argument("search_dir", help="the search's directory (holds hpo.json)")
+    p.add_argument("--out", default=None, help="folder (default SEARCH_DIR/report)")
+    p.add_argument("--iterations", type=int, nargs="+", default=[1, 2, 7], help="iterations shown (1-based)")
+    p.set_defaults(func=_hpo_report)
