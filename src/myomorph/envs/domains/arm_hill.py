@@ -21,9 +21,11 @@ ABLATIONS = {
 #: Torque limits of ArmHill's torque, PD and pd-gains envs (shoulder, elbow; N m), matched to the
 #: highest joint torques the Hill-muscle arm produced in its optimised movements, as the paper
 #: did (Suppl. B.1): ``python -m myomorph.studies.tau_max`` (CMA-ES, 40 generations, c = 0.3 s,
-#: seeds 1-3, both tasks) measured peaks of 46.3 N m (shoulder) and 22.8 N m (elbow), both in the
-#: ball serve; rounded up.
-TAU_MAX = (47.0, 23.0)
+#: seeds 1-3, both tasks), re-measured with the relaxed-posture rule (the hanging arm; issue 9):
+#: peaks 19.3 / 8.4 N m in smooth reaching, 30.4 / 11.2 N m in the ball serve (seeds 1 / 2);
+#: rounded up. (Before the rule, the stretched flexors' passive force added to the peaks: 46.3
+#: and 22.8 N m, then TAU_MAX = (47, 23).)
+TAU_MAX = (31.0, 12.0)
 #: PD gains (shoulder, elbow), tuned by hand like ArmMuJoCo's: with gravity off, a 0.8 rad step is
 #: tracked with at most 2 % overshoot in either joint, 90 % reached in 0.24 s (shoulder) and
 #: 0.17 s (elbow) (tests/test_armhill_envs.py). The shoulder's inertia about its axis is about
