@@ -48,6 +48,10 @@ def test_verdicts_follow_the_intervals():
     assert verdict("worst", high, [low, _g([1.2, 1.3, 1.1, 1.0])]) == "reproduced"
     assert verdict("worst", low, [high]) == "not reproduced"
     assert verdict("less", _g([1.0]), [high]) == "inconclusive (n = 1)"
+    assert verdict("at_most_zero", _g([-1.0, 0.0]), [_g([-3.0])]) == "reproduced"
+    assert verdict("at_most_zero", _g([-1.0, 0.5]), [_g([-3.0])]) == "not reproduced"
+    assert verdict("below_zero", _g([-1.0, -2.0, -1.5]), [_g([-3.0, -2.5])]) == "reproduced"
+    assert verdict("below_zero", _g([1.0, 2.0, 1.5]), [_g([-3.0, -2.5])]) == "not reproduced"
 
 
 def test_claims_are_well_formed():

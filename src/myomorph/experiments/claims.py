@@ -13,7 +13,11 @@ numbers only (lower is better unless ``higher_is_better``):
 * ``spread_less``: A varies less across ``across`` than B: per seed, the std of the metric over
   the axis's values is the score, compared as ``less``;
 * ``worst``: A is the worst of A and the groups B: reproduced if A's CI lies on the worse side of
-  every other group's, not reproduced if some group's lies on A's worse side, else inconclusive.
+  every other group's, not reproduced if some group's lies on A's worse side, else inconclusive;
+* ``below_zero``: in every group (A and each B) the metric is negative: reproduced if every CI
+  lies below 0, not reproduced if some CI lies above 0, else inconclusive;
+* ``at_most_zero``: in every group every run's metric is <= 0 (up to 1e-9 relative): a property
+  that must hold run by run (e.g. MPC never worse than its plan), so one run above 0 refutes it.
 
 A group with fewer than 2 runs is "inconclusive (n = 1)"; a spread over a single axis value is
 "inconclusive (budget: one <axis> value)". RL claims (``rl=True``) also need runs that learn the
@@ -33,7 +37,7 @@ import numpy as np
 from myomorph.report.load import load_sweep
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
 
-KINDS = ("less", "not_worse", "spread_less", "worst")
+KINDS = ("less", "not_worse", "spread_less", "worst", "below_zero", "at_most_zero")
 
 
 @dataclass(frozen=True)
@@ -65,6 +69,12 @@ ABLATED = ("muscle", "torque", "muscle-no-fl", "muscle-const-r", "muscle-no-actd
 
 #: The arm's claims (issue 9); the Biped and FullBody issues add theirs.
 ARM_CLAIMS: tuple[Claim, ...] = (
+    Claim("MPC (ours, issue 9): on the nominal plant MPC is never worse than its warm-start plan "
+          "(mpc_cost - open-loop cost <= 0, muscle and torque)",
+          "fig7_mpc", "at_most_zero", M, (T,), metric="mpc_minus_open_loop", where={"load_mass": 0.0}),
+    Claim("MPC (ours, issue 9): under the unknown 1 kg load MPC beats the plan run open loop "
+          "(mpc_cost - open-loop cost < 0, muscle and torque)",
+          "fig7_mpc", "below_zero", M, (T,), metric="mpc_minus_open_loop", where={"load_mass": 1.0}),
     Claim("Smooth reaching (OC): the muscle arm reaches a lower cost than the torque arm at c = 0.3 s",
           "fig3_oc", "less", M, (T,), where={**SMOOTH, "c": 0.3}),
     Claim("Smooth reaching (OC): the muscle arm's cost varies less across control resolutions c",
@@ -165,8 +175,21 @@ def _better(a: Group, b: Group, higher: bool) -> bool:
 
 def verdict(kind: str, a: Group, others: list[Group], higher_is_better: bool = False) -> str:
     """The verdict of a claim from its groups' statistics (module docstring)."""
+    if kind == "at_most_zero":
+        groups = [a, *others]
+        if any(g.n == 0 for g in groups):
+            return "inconclusive (n = 0)"
+        ok = all(np.all(g.scores <= 1e-9 * np.maximum(1.0, np.abs(g.scores))) for g in groups)
+        return "reproduced" if ok else "not reproduced"
     if min([a.n] + [o.n for o in others]) < 2:
         return f"inconclusive (n = {min([a.n] + [o.n for o in others])})"
+    if kind == "below_zero":
+        groups = [a, *others]
+        if all(g.ci[1] < 0 for g in groups):
+            return "reproduced"
+        if any(g.ci[0] > 0 for g in groups):
+            return "not reproduced"
+        return "inconclusive (CIs overlap 0)"
     if kind in ("less", "spread_less"):
         b = others[0]
         hb = higher_is_better and kind == "less"
