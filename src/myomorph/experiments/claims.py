@@ -2,8 +2,8 @@
 
 Each :class:`Claim` names a study spec, the metric (a ``result.json`` value or the last value of a
 ``metrics.csv`` column, per run), the runs it compares (cell filters) and how. :func:`evaluate`
-computes, per group of runs, the IQM with its 95 % stratified bootstrap CI (strata: the grid
-axes the claim does not fix, e.g. the task) and the mean +- std, and a verdict from those
+computes, per group of runs, the IQM with its 95 % stratified bootstrap CI (strata: the task,
+where the claim does not fix it; :data:`STRATA_AXES`) and the mean +- std, and a verdict from those
 numbers only (lower is better unless ``higher_is_better``):
 
 * ``less``: A beats B. reproduced if A's CI lies entirely on the better side of B's, not
@@ -65,7 +65,7 @@ class Claim:
 
 M, T = {"morphology": "muscle"}, {"morphology": "torque"}
 SMOOTH, BALL = {"task": "ArmHillSmoothReach"}, {"task": "ArmHillBallHit"}
-ABLATED = ("muscle", "torque", "muscle-no-fl", "muscle-const-r", "muscle-no-actdyn")
+ABLATED = ("muscle", "muscle-no-fl", "muscle-const-r", "muscle-no-actdyn")  # the muscle variants
 
 #: The arm's claims (issue 9); the Biped and FullBody issues add theirs.
 ARM_CLAIMS: tuple[Claim, ...] = (
@@ -209,8 +209,13 @@ def verdict(kind: str, a: Group, others: list[Group], higher_is_better: bool = F
     raise ValueError(f"unknown claim kind {kind!r}")
 
 
+#: Grid axes that stratify the bootstrap when a claim does not fix them (tasks, as in rliable);
+#: other unfixed axes (e.g. t_pred in a claim over both horizons) are pooled.
+STRATA_AXES = ("task",)
+
+
 def _strata_key(cell: dict, fixed: set[str]) -> str:
-    return repr(sorted((k, repr(v)) for k, v in cell.items() if k not in fixed))
+    return repr(sorted((k, repr(v)) for k, v in cell.items() if k in STRATA_AXES and k not in fixed))
 
 
 def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:

@@ -62,6 +62,10 @@ def reproduce(out: str | Path, budget: str = "quick", *, specs: list[str] | None
         if (sweep_dir / "sweep.json").exists():
             try:
                 pages[name] = report(sweep_dir)
+                if load_spec(name).learner == "mpc" and any(sweep_dir.glob("*/mpc_trajectory.npz")):
+                    from myomorph.report.mpc import plot_sweep
+
+                    plot_sweep(sweep_dir)  # report/mpc_cost_over_time.png (Fig. 7 style)
             except (FileNotFoundError, ValueError) as exc:
                 log(f"{name}: no report ({exc})")
     results = [evaluate(c, out / load_spec(c.spec).sweep_name(budget=budget), budget) for c in claims]
