@@ -104,6 +104,9 @@ ARM_CLAIMS: tuple[Claim, ...] = (
     Claim("Ablation (OC, c = 0.3 s): removing force-velocity hurts most",
           "fig11_ablations", "worst", {"morphology": "muscle-no-fv"},
           tuple({"morphology": m} for m in ABLATED), where={"c": 0.3}),
+    *(Claim(f"Jerk-weight sensitivity (ours): at w_jerk = {w:g} the muscle arm still beats the torque arm "
+            "in smooth reaching (c = 0.3 s)",
+            "jerk_weight", "less", M, (T,), where={"task_kwargs": {"w_jerk": w}}) for w in (1e-7, 1e-6, 1e-5)),
     Claim("Time-step ablation (RL): the muscle arm keeps its advantage at the 5 ms physics step",
           "timestep_ablation", "less", M, (T,), metric="test_return_mean",
           where={"env_kwargs": {"timestep": 0.005, "frame_skip": 2}}, higher_is_better=True, rl=True),
