@@ -30,7 +30,7 @@ from myomorph.rundir.run import UNRECORDED, error_info
 
 from .backends import BACKENDS, WorkerDied, make_backend
 from .learners import get_learner, learner_report_defaults
-from .spec import RunSpec, Spec, load_spec
+from .spec import RunSpec, Spec, load_spec, resolve_budget
 
 
 @dataclass
@@ -135,15 +135,17 @@ def sweep_statuses(runs: list[RunSpec], sweep_dir: Path) -> list[RunStatus]:
 
 
 def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
-                 report: dict, unwritable: dict[str, str] | None = None) -> SweepResult:
+                 report: dict, budget: str | None = None,
+                 unwritable: dict[str, str] | None = None) -> SweepResult:
+    budget = resolve_budget(quick, budget)
     statuses = sweep_statuses(runs, sweep_dir)
     for st in statuses:  # failures their own directories could not record
         if unwritable and st.run_id in unwritable and st.status != "done":
             st.status, st.error = "failed", unwritable[st.run_id]
-    result = SweepResult(spec.sweep_name(quick), sweep_dir, quick, statuses)
+    result = SweepResult(spec.sweep_name(budget=budget), sweep_dir, quick, statuses)
     store.atomic_write_json(sweep_dir / "sweep.json", {
         "name": result.name, "spec": spec.name, "description": spec.description,
-        "learner": spec.learner, "quick": quick, "axes": list(spec.grid),
+        "learner": spec.learner, "quick": quick, "budget": budget, "axes": list(spec.grid),
         "spec_sha256": hashlib.sha256(spec.text.encode()).hexdigest(), "updated": time.time(),
         "report": report, "counts": result.counts,
         "runs": [{"run_id": r.run_id, "cell": r.cell, "seed": r.seed, "status": r.status,
@@ -186,13 +188,16 @@ def _log_to_stderr(msg: str) -> None:
 def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
              backend: str = "process", workers: int | None = None, address: str | None = None,
              *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr,
-             restart_runs: list[str] | tuple[str, ...] = ()) -> SweepResult:
-    """Run (or continue) a sweep into ``OUT/<spec name>[-quick]/`` and return its status.
+             restart_runs: list[str] | tuple[str, ...] = (), budget: str | None = None) -> SweepResult:
+    """Run (or continue) a sweep into ``OUT/<spec name>[-quick|-medium]/`` and return its status.
 
     Args:
         spec: a spec path, a shipped spec's name, or a ``Spec``.
         out: the output root.
-        quick: apply the spec's ``[quick]`` overrides (the sweep goes to ``<name>-quick``).
+        quick: apply the spec's ``[quick]`` overrides (the sweep goes to ``<name>-quick``);
+            the same as ``budget="quick"``.
+        budget: ``quick``, ``medium`` or ``paper`` (default: ``paper``, or ``quick`` with
+            ``quick=True``): the spec's override table of that name.
         backend: ``serial``, ``process`` (local pool, the default) or ``ray``.
         workers: pool size / local Ray cluster CPUs (default: all cores).
         address: Ray cluster address (``ray.init(address=...)``); None starts a local one
@@ -209,25 +214,27 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
         raise ValueError(f"workers must be a positive int or None, got {workers!r}")
     log = log or (lambda msg: None)
     spec = load_spec(spec)
-    runs = spec.expand(quick)
+    budget = resolve_budget(quick, budget)
+    quick = budget == "quick"
+    runs = spec.expand(budget=budget)
     report = {**learner_report_defaults(get_learner(spec.learner)), **spec.report}
-    sweep_dir = Path(out) / spec.sweep_name(quick)
+    sweep_dir = Path(out) / spec.sweep_name(budget=budget)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     store.atomic_write_bytes(sweep_dir / "spec.toml", spec.text.encode())
     by_id = {r.run_id: r for r in runs}
     restart = set(restart_runs)
     unknown = sorted(restart - set(by_id))
     if unknown:
-        raise ValueError(f"--restart-run: no run {', '.join(unknown)} in {spec.sweep_name(quick)}"
+        raise ValueError(f"--restart-run: no run {', '.join(unknown)} in {spec.sweep_name(budget=budget)}"
                          f" (its runs: {', '.join(sorted(by_id))})")
     skip = {"done", "running"} | (set() if retry_failed else {"failed"})
     statuses = sweep_statuses(runs, sweep_dir)
     todo = [st for st in statuses if st.status not in skip or st.run_id in restart]
     found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses)
                       .counts.items() if n)
-    log(f"{spec.sweep_name(quick)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
+    log(f"{spec.sweep_name(budget=budget)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
         f"skipped, {len(todo)} to compute on {backend} -> {sweep_dir}")
-    _write_sweep(spec, sweep_dir, quick, runs, report)
+    _write_sweep(spec, sweep_dir, quick, runs, report, budget)
     invocation = uuid.uuid4().hex
     tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation, st.run_id in restart)
              for st in todo]
@@ -256,10 +263,10 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
                                                     if "wall_s" in outcome else "")
                     log(f"[{finished}/{len(todo)}] {run_dir.name}: {outcome['status']} {note}")
                     if time.monotonic() - last_write > 1.0:
-                        _write_sweep(spec, sweep_dir, quick, runs, report, unwritable)
+                        _write_sweep(spec, sweep_dir, quick, runs, report, budget, unwritable)
                         last_write = time.monotonic()
                 tasks = retry
     finally:
-        result = _write_sweep(spec, sweep_dir, quick, runs, report, unwritable)
+        result = _write_sweep(spec, sweep_dir, quick, runs, report, budget, unwritable)
     log(str(result))
     return result

@@ -207,6 +207,10 @@ class MPCConfig(OCConfig):
     """The plant's body that ``hip_force`` pushes."""
     hip_force_window: tuple[float, float] = (0.45, 0.5)
     """When ``hip_force`` acts (s since reset): start <= t < stop (paper Fig. 9: 0.45 to 0.5 s)."""
+    tail: str = "plan"
+    """What follows the optimised window in each prediction: ``"plan"``, the rest of the current
+    plan to the episode's end (the whole episode is scored; never worse than the warm start on
+    the nominal plant), or ``"none"`` (greedy: scored to the window's end). ``optim/mpc.py``."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -215,6 +219,7 @@ class MPCConfig(OCConfig):
         _check(name, self.knot > 0, f"knot must be positive, got {self.knot!r}")
         _check(name, self.maxeval >= 0, f"maxeval must be >= 0 (0: 2n + 1 + 20), got {self.maxeval!r}")
         _check(name, self.load_mass >= 0, f"load_mass must be >= 0, got {self.load_mass!r}")
+        _check(name, self.tail in ("plan", "none"), f"tail must be 'plan' or 'none', got {self.tail!r}")
         _check(name, all(math.isfinite(f) for f in self.hip_force), f"hip_force must be finite, got {self.hip_force!r}")
         _check(name, 0 <= self.hip_force_window[0] < self.hip_force_window[1],
                f"hip_force_window must be (start, stop) with 0 <= start < stop, got {self.hip_force_window!r}")

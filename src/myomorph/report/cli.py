@@ -22,12 +22,32 @@ def _squat_force(args) -> int:
 def _robustness(args) -> int:
     from myomorph.report.robustness import plot_sweep  # imports torch (through myomorph.rl)
 
-    print(f"figure: {plot_sweep(Path(args.sweep_dir), args.out, by=args.by)}")
+    print(f"figure: {plot_sweep(Path(args.sweep_dir), args.out, by=args.by, goals=args.goals)}")
+    return 0
+
+
+def _muscle_curves(args) -> int:
+    from myomorph.report.muscle_curves import plot_muscle_curves
+
+    print(f"figure: {plot_muscle_curves(args.out)}")
+    return 0
+
+
+def _hpo_report(args) -> int:
+    from myomorph.report.hpo import plot_hpo
+
+    try:
+        paths = plot_hpo(args.search_dir, args.out, tuple(args.iterations))
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"error: {exc}")
+        return 2
+    for path in paths:
+        print(f"figure: {path}")
     return 0
 
 
 def add_cli(subparsers) -> None:
-    """Add ``mpc-curves``, ``squat-force`` and ``robustness`` to the main CLI."""
+    """Add ``mpc-curves``, ``squat-force``, ``robustness``, ``muscle-curves`` and ``hpo-report`` to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/mpc_cost_over_time.png)")
@@ -44,4 +64,17 @@ def add_cli(subparsers) -> None:
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/robustness.png)")
     p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
+    p.add_argument("--goals", type=int, default=3, metavar="N",
+                   help="how many of the fixed goals to draw (default 3, as the paper; the runs "
+                        "evaluate robustness_goals of them)")
     p.set_defaults(func=_robustness)
+
+    p = subparsers.add_parser("muscle-curves", help="the MuJoCo muscle's FL / FV / FP curves (Suppl. Fig. 16)")
+    p.add_argument("--out", default="muscle_curves.png", help="PNG path (default muscle_curves.png)")
+    p.set_defaults(func=_muscle_curves)
+
+    p = subparsers.add_parser("hpo-report", help="histograms and radar plots of a CEM search (Fig. 6, Suppl. Fig. 14)")
+    p.add_argument("search_dir", help="the search's directory (holds hpo.json)")
+    p.add_argument("--out", default=None, help="folder (default SEARCH_DIR/report)")
+    p.add_argument("--iterations", type=int, nargs="+", default=[1, 2, 7], help="iterations shown (1-based)")
+    p.set_defaults(func=_hpo_report)

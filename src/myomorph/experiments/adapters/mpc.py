@@ -43,7 +43,7 @@ def run_mpc(config: dict, run) -> dict:
     result = closed_loop(
         args, plan, t_pred=cfg.t_pred, knot=cfg.knot, maxeval=cfg.maxeval or None,
         plant_args=plant, seed=cfg.reset_seed, cost=cost, divergence_penalty=cfg.divergence_penalty,
-        progress=lambda k, n: run.progress(k, n, unit="mpc step"),
+        progress=lambda k, n: run.progress(k, n, unit="mpc step"), tail=cfg.tail,
     )
     extra = {}
     model = model_env.model
@@ -57,6 +57,6 @@ def run_mpc(config: dict, run) -> dict:
         "warm_start_cost": warm.best_cost, "open_loop_cost_on_plant": open_loop_cost,
         "mpc_cost": result.cost, "mpc_evaluations": result.evaluations, "mpc_wall_time": result.wall_time,
         "warm_start_evaluations": warm.evaluations, "load_mass": cfg.load_mass,
-        "hip_force": list(cfg.hip_force),
+        "hip_force": list(cfg.hip_force), "mpc_minus_open_loop": result.cost - open_loop_cost,
         "diverged": bool(result.trajectory.diverged[0]),
     }
