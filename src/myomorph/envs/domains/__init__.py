@@ -1,7 +1,7 @@
 """The body domains. A new body is one module here and one line in :data:`DOMAINS`."""
 
-from myomorph.envs.domains import arm_hill, arm_mujoco
+from myomorph.envs.domains import arm_hill, arm_mujoco, biped
 
-DOMAINS = (arm_mujoco.DOMAIN, arm_hill.DOMAIN)
+DOMAINS = (arm_mujoco.DOMAIN, arm_hill.DOMAIN, biped.DOMAIN)
 
 __all__ = ["DOMAINS"]
