@@ -1,14 +1,10 @@
 """The Biped's muscle pair as released (REFERENCE §7): geometry numbers, and the pure-NumPy
 reference (tests/biped_muscle_reference.py) against MuJoCo's own muscle actuator."""
 
-from dataclasses import fields
-
 import mujoco
 import pytest
 
 import biped_muscle_reference as ref
-from myomorph.models import biped
-from myomorph.morphologies import MuscleParams
 
 
 def test_released_geometry_numbers():
@@ -61,16 +57,16 @@ def test_reference_pair_equals_mujocos_muscle_actuator(rng):
         assert -data.actuator_force == pytest.approx(out["force"], abs=1e-9)
 
 
-@pytest.mark.skipif("eps_numerator" not in {f.name for f in fields(MuscleParams)},
-                    reason="needs the per-joint muscle with eps_numerator (lead's framework)")
-def test_native_biped_muscle_equals_the_reference(rng):
-    from myomorph.envs.base import MorphologyEnv
-    from myomorph.tasks.hopping import Hopping
+def test_registered_muscle_biped_equals_the_reference(rng):
+    """myomorph/BipedHop-muscle-v0 (native MuJoCo actuators) = the NumPy reference to 1e-9 N m."""
+    import gymnasium as gym
 
-    env = MorphologyEnv(biped(), "muscle", Hopping(),
-                        morphology_kwargs={"f_max": 5000.0, "vmax": 1.0, "eps_numerator": True})
+    import myomorph  # noqa: F401  (registers the envs)
+
+    env = gym.make("myomorph/BipedHop-muscle-v0").unwrapped
     env.reset(seed=0)
     model, data = env.model, env.data
+    assert model.na == 14 and env.action_space.shape == (8,)  # the left leg copies the right
     for _ in range(50):
         act = rng.uniform(0, 1, model.na)
         for joint in env.body.joints:

@@ -74,6 +74,7 @@ REWARD_TERMS = {
     "ArmReach": {"distance", "effort", "constant"},
     "ArmHillSmoothReach": {"angle", "velocity", "jerk"},
     "ArmHillBallHit": {"hit_speed", "miss_distance"},
+    "BipedHop": {"velocity", "alive", "effort", "joint_limit"},
 }
 
 
@@ -87,13 +88,17 @@ def test_info_reports_named_terms_and_actuator_quantities(env_id):
     assert len(expected) == 1, f"add {task}'s reward terms to REWARD_TERMS"
     assert set(info["reward_terms"]) >= expected[0]
     assert reward == pytest.approx(sum(info["reward_terms"].values()))
-    assert info["diverged"] is False and info["distance"] > 0
+    assert info["diverged"] is False
+    if task.startswith("Arm"):
+        assert info["distance"] > 0
     act = info["actuator"]
-    assert act["joint_torque"].shape == (2,)
+    assert act["joint_torque"].shape == (len(env.unwrapped.body.joints),)
     dofs = [env.unwrapped.model.joint(j).dofadr[0] for j in env.unwrapped.body.joints]  # not the ball's
     np.testing.assert_allclose(act["joint_torque"], env.unwrapped.data.qfrc_actuator[dofs], atol=1e-9)
     if "muscle" in env_id:
-        n_muscles = env.action_space.shape[0]  # 4 on ArmMuJoCo, 6 on ArmHill
+        # 4 on ArmMuJoCo, 6 on ArmHill, 14 on the Biped (whose action holds the 8 independent ones)
+        mirrored = 2 * len(env.unwrapped.body.mirror) if env.unwrapped.morphology.symmetric else 0
+        n_muscles = env.action_space.shape[0] + mirrored
         for key in ("activation", "length", "velocity", "force"):
             assert act[key].shape == (n_muscles,)
         layout = dict(env.unwrapped.obs_layout)

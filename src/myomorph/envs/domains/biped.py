@@ -32,14 +32,15 @@ MORPHOLOGIES = ("muscle", "torque", "pd", "lowpass-fast", "lowpass-slow")
 TAU_MAX = 600.0
 #: The muscle pair as released for the Biped (REFERENCE.md section 7).
 MUSCLE = {"f_max": 5000.0, "vmax": 1.0, "phi_min": -1.57, "phi_max": 1.57, "eps_numerator": True}
-#: PD gains (lumbar, hip, knee, ankle per side), from a step-response check with the pelvis held
-#: in the air (``step_response`` below): a 0.3 rad step of each joint alone is reached to 90 %
-#: within about 0.1 s with under 10 % overshoot and without saturating 600 N m; the heavy torso
-#: (lumbar) and the thigh-and-shank (hip) get the larger gains, the light foot (ankle) the
-#: smallest. Targets are the action scaled to each joint's range.
+#: PD gains (lumbar, hip, knee, ankle per side), tuned by a step-response check with the pelvis
+#: held 0.6 m up in the air (``python -m myomorph.studies.biped_pd``): a 0.3 rad target step of
+#: one joint (knee: -0.3) reaches 90 % in 0.19 s (lumbar), 0.15 s (hip), 0.14 s (knee), 0.12 s
+#: (ankle) with at most 5 % overshoot; the heavy torso sags 0.014 rad under gravity; the lumbar
+#: and hip briefly use up to the 600 N m limit, knee and ankle stay below 330 and 150 N m
+#: (tests/test_biped_envs.py). Targets are the action scaled to each joint's range.
 PD_GAINS = {
-    "kp": (1500.0, 1200.0, 800.0, 300.0, 1200.0, 800.0, 300.0),
-    "kd": (150.0, 100.0, 50.0, 15.0, 100.0, 50.0, 15.0),
+    "kp": (3000.0, 2000.0, 1200.0, 500.0, 2000.0, 1200.0, 500.0),
+    "kd": (300.0, 150.0, 80.0, 30.0, 150.0, 80.0, 30.0),
 }
 MORPHOLOGY_DEFAULTS = {
     "muscle": {**MUSCLE, "symmetric": True},
