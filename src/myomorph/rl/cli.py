@@ -80,5 +80,5 @@ def add_cli(subparsers) -> None:
     p.add_argument("run_dir")
     p.add_argument("--episodes", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--video", help="write one episode as this MP4 file (needs a renderer and moviepy)")
+    p.add_argument("--video", help="write one episode as this MP4 file (needs a renderer, e.g. MUJOCO_GL=egl, and imageio-ffmpeg)")
     p.set_defaults(func=_play)

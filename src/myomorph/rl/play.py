@@ -78,7 +78,7 @@ def evaluate(run_dir: str | Path, episodes: int = 10, seed: int = 0,
         env: env id or factory; defaults to the run's env id.
         env_kwargs: defaults to the run's env kwargs.
         video_dir: if given, also records one episode with ``RecordVideo`` when a renderer
-            (and moviepy) works; otherwise a warning says why not.
+            (and imageio-ffmpeg) works; otherwise a warning says why not.
 
     Returns:
         ``score`` (mean return), ``std``, ``returns``, ``lengths`` and ``video`` (path or
@@ -114,9 +114,11 @@ def _is_registered(env_id: str) -> bool:
 def renderer_problem(env: EnvSpec, env_kwargs: dict[str, Any] | None = None) -> str | None:
     """Returns why ``rgb_array`` rendering of ``env`` fails here, or None if it works."""
     try:
-        import moviepy  # noqa: F401
+        import imageio.v2  # noqa: F401
+        import imageio_ffmpeg  # noqa: F401
     except ImportError:
-        return "video recording needs moviepy (gymnasium's RecordVideo); it is not installed"
+        return ("video recording needs imageio and imageio-ffmpeg (pip install 'myomorph[video]'); "
+                "they are not installed")
     try:
         instance = make_env(env, env_kwargs, render_mode="rgb_array")
         try:
@@ -137,16 +139,27 @@ def renderer_problem(env: EnvSpec, env_kwargs: dict[str, Any] | None = None) -> 
 
 def record_video(policy: Policy, env: EnvSpec, env_kwargs: dict[str, Any] | None,
                  video_dir: str | Path, seed: int = 0) -> str | None:
-    """Records one deterministic episode; returns the folder, or None with a warning."""
+    """Records one deterministic episode as ``video_dir/episode.mp4`` (imageio with ffmpeg, at the
+    env's control rate, from the env's own camera: the Biped's tracking camera); returns the
+    folder, or None with a warning."""
     problem = renderer_problem(env, env_kwargs)
     if problem is not None:
         warnings.warn(f"no video: {problem}", stacklevel=2)
         return None
-    instance = gym.wrappers.RecordVideo(make_env(env, env_kwargs, render_mode="rgb_array"),
-                                       str(video_dir), episode_trigger=lambda _: True,
-                                       disable_logger=True)
+    import imageio.v2 as imageio
+
+    instance = make_env(env, env_kwargs, render_mode="rgb_array")
+    Path(video_dir).mkdir(parents=True, exist_ok=True)
+    fps = int(instance.metadata.get("render_fps", 30))
     try:
-        run_test_episodes(policy.agent, instance, seeding.int_seeds(seed, 1, 4))
+        with imageio.get_writer(Path(video_dir) / "episode.mp4", fps=fps, macro_block_size=8) as writer:
+            obs, _ = instance.reset(seed=seeding.int_seeds(seed, 1, 4)[0])
+            writer.append_data(instance.render())
+            done = False
+            while not done:
+                obs, _, terminated, truncated, _ = instance.step(policy(obs))
+                writer.append_data(instance.render())
+                done = terminated or truncated
     finally:
         instance.close()
     return str(video_dir)
