@@ -38,6 +38,8 @@ LEARNERS: dict[str, str] = {
     "mpc": "myomorph.experiments.adapters.mpc:run_mpc",
     # removed when the mpo adapter moves: "myomorph.experiments.adapters.mpo:run_mpo"
     "mpo": "myomorph.rl.learner:run_mpo",
+    "mpo-forces": "myomorph.experiments.adapters.hopping:run_mpo_forces",
+    "mpo-peaks": "myomorph.experiments.adapters.hopping:run_mpo_peaks",
     "toy-cmaes": "myomorph.experiments.toy:run_toy_cmaes",
 }
 

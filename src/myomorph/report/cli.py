@@ -1,4 +1,4 @@
-"""``myomorph mpc-curves`` and ``myomorph robustness``: figures of finished sweeps (read only)."""
+"""``myomorph mpc-curves``, ``robustness`` and ``forces``: figures of finished sweeps (read only)."""
 
 from __future__ import annotations
 
@@ -19,8 +19,16 @@ def _robustness(args) -> int:
     return 0
 
 
+def _forces(args) -> int:
+    from myomorph.report.forces import plot_sweep
+
+    out = plot_sweep(Path(args.sweep_dir), args.out, by=args.by)
+    print(f"figure: {out}\ntable: {out.with_suffix('.md')}")
+    return 0
+
+
 def add_cli(subparsers) -> None:
-    """Add ``mpc-curves`` and ``robustness`` to the main CLI."""
+    """Add ``mpc-curves``, ``robustness`` and ``forces`` to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/mpc_cost_over_time.png)")
@@ -32,3 +40,9 @@ def add_cli(subparsers) -> None:
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/robustness.png)")
     p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
     p.set_defaults(func=_robustness)
+
+    p = subparsers.add_parser("forces", help="hopping under random forces (Fig. 10) from a sweep's forces.npz files")
+    p.add_argument("sweep_dir")
+    p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/forces.png; forces.md beside it)")
+    p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
+    p.set_defaults(func=_forces)

@@ -65,15 +65,16 @@ PAPER_TABLE_AGENT = {
     **_HOPPING_COMMON, "batch_size": 256, "steps_between_batches": 50, "batch_iterations": 50,
     "lr_actor": 3e-4, "lr_critic": 3e-4, "lr_dual": 1e-2, "clip_actor": 0.0, "clip_critic": 0.0,
 }
-#: Table 4's "hopping perturbation" column (the policies of Fig. 10), on the paper-table schedule;
+#: "perturbation": Table 4's "hopping perturbation" learning rates and clips (the policies of
+#: Fig. 10) on the released-code schedule (Table 4 gives rates, not a schedule, for that column);
 #: the torque-like morphologies take the torque rates.
 PERTURBATION_MUSCLE = {"lr_actor": 9e-4, "lr_critic": 3e-3, "lr_dual": 1e-2, "clip_actor": 1e-5, "clip_critic": 3e-7}
 PERTURBATION_TORQUE = {"lr_actor": 1e-3, "lr_critic": 7e-4, "lr_dual": 2e-2, "clip_actor": 2e-5, "clip_critic": 1e-6}
 AGENT_PRESETS = {
     "released-code": {m: dict(RELEASED_CODE_AGENT) for m in MORPHOLOGIES},
     "paper-table": {m: dict(PAPER_TABLE_AGENT) for m in MORPHOLOGIES},
-    "paper-perturbation": {
-        m: {**PAPER_TABLE_AGENT, **(PERTURBATION_MUSCLE if m == "muscle" else PERTURBATION_TORQUE)}
+    "perturbation": {
+        m: {**RELEASED_CODE_AGENT, **(PERTURBATION_MUSCLE if m == "muscle" else PERTURBATION_TORQUE)}
         for m in MORPHOLOGIES
     },
 }
