@@ -2,21 +2,33 @@
 
     python benchmarks/biped_speed.py [--rounds 3] [--steps 3000]
 
-* env: the hopping env (standing start) with uniform random actions, reset on termination; the
-  rate counts the time in ``step`` only (a Biped reset settles for 100 physics steps, and random
-  torques fall more often than random stimulations); resets per step are reported. Built here as
-  MorphologyEnv (the registered ids replace this once the Biped domain is merged).
+* env: the registered hopping env (``myomorph/BipedHop-{muscle,torque}-v0``, standing start)
+  with uniform random actions, reset on termination; the rate counts the time in ``step`` only
+  (a Biped reset settles for 100 physics steps, and random torques fall more often than random
+  stimulations); resets per step are reported.
 * physics: ``mujoco.mj_step`` on the same compiled model from the standing state with random
-  controls, resetting to standing every 500 steps (the fallen body has other contacts).
+  controls, resetting to standing every 500 steps (the fallen body has other contacts); with it,
+  the mean number of contacts, constraint rows (``nefc``) and solver iterations per step.
 * Walker2d-v5 (Gymnasium): the same two measures (its frame skip is 4, timestep 0.002).
+* the torque Biped's physics once more with Walker2d-v5's solver tolerance (1e-8 instead of the
+  released 1e-10) and once with Euler instead of RK4, to split the per-step cost.
 
 Medians over rounds; the machine's other load shows in the spread, so rerun before comparing.
+
+Why a Biped physics step costs about 2x Walker2d-v5's (both RK4, timestep 0.002): RK4 evaluates
+the dynamics four times per step (with Euler the torque Biped steps ~4-7x faster), on 14 dofs
+instead of 9 (the planar root, 7 hinges and 4 knee slides); the 4 knee-coupling equality rows
+are always in the constraint problem and the feet make more contacts (about 10-16 constraint
+rows per step against Walker2d's 5); and the released solver tolerance 1e-10 takes more Newton
+iterations than Walker2d's 1e-8 (with 1e-8 the torque Biped steps ~1.4x faster). The muscle
+Biped's 14 muscles are native actuators (filter dynamics, muscle gain and bias): no Python per
+physics step, so it is as fast as the torque Biped or faster (random stimulations move the body
+less violently than random 600 N m torques, which costs fewer solver iterations).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import platform
 import statistics
 import time
@@ -25,20 +37,12 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from myomorph.envs.base import MorphologyEnv
-from myomorph.models import biped
-from myomorph.morphologies import MuscleParams
-from myomorph.tasks.hopping import Hopping
+import myomorph  # noqa: F401  (registers the envs)
 
 
-def biped_env(morphology: str) -> MorphologyEnv:
-    if morphology == "torque":
-        kwargs = {"tau_max": 600.0}
-    else:
-        kwargs = {"f_max": 5000.0, "vmax": 1.0}
-        if "eps_numerator" in {f.name for f in dataclasses.fields(MuscleParams)}:
-            kwargs["eps_numerator"] = True
-    return MorphologyEnv(biped(), morphology, Hopping(), morphology_kwargs=kwargs)
+def biped_env(morphology: str):
+    """The registered hopping env of a morphology, unwrapped (no time limit)."""
+    return gym.make(f"myomorph/BipedHop-{morphology}-v0").unwrapped
 
 
 def env_rate(env, steps: int, seed: int = 0) -> tuple[float, float]:
@@ -57,7 +61,8 @@ def env_rate(env, steps: int, seed: int = 0) -> tuple[float, float]:
     return steps / stepping, resets / steps
 
 
-def physics_rate(model: mujoco.MjModel, data0: mujoco.MjData, steps: int, seed: int = 0) -> float:
+def physics_rate(model: mujoco.MjModel, data0: mujoco.MjData, steps: int, seed: int = 0) -> tuple[float, dict]:
+    """(physics steps/s, mean ncon / nefc / solver iterations per step)."""
     data = mujoco.MjData(model)
     rng = np.random.default_rng(seed)
     lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
@@ -70,7 +75,19 @@ def physics_rate(model: mujoco.MjModel, data0: mujoco.MjData, steps: int, seed: 
                 data.act[:] = 0.0
         data.ctrl[:] = ctrl[k]
         mujoco.mj_step(model, data)
-    return steps / (time.perf_counter() - start)
+    rate = steps / (time.perf_counter() - start)
+    # the counts, in a second untimed pass
+    ncon = nefc = niter = 0
+    for k in range(min(steps, 2000)):
+        if k % 500 == 0:
+            data.qpos[:], data.qvel[:] = data0.qpos, data0.qvel
+            if model.na:
+                data.act[:] = 0.0
+        data.ctrl[:] = ctrl[k]
+        mujoco.mj_step(model, data)
+        ncon, nefc, niter = ncon + data.ncon, nefc + data.nefc, niter + int(data.solver_niter[0])
+    n = min(steps, 2000)
+    return rate, {"ncon": ncon / n, "nefc": nefc / n, "iterations": niter / n}
 
 
 def main() -> None:
@@ -79,7 +96,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3000)
     args = parser.parse_args()
     print(f"mujoco {mujoco.__version__}, gymnasium {gym.__version__}, {platform.processor() or platform.machine()}")
-    rows = {}
+    rows, counts = {}, {}
     for name in ("muscle", "torque", "Walker2d-v5"):
         if name == "Walker2d-v5":
             env = gym.make("Walker2d-v5")
@@ -97,16 +114,33 @@ def main() -> None:
             rate, reset_share = env_rate(env, args.steps, seed=r)
             envs.append(rate)
             share.append(reset_share)
-            phys.append(physics_rate(model, data0, 5 * args.steps, seed=r))
+            rate, counts[name] = physics_rate(model, data0, 5 * args.steps, seed=r)
+            phys.append(rate)
         rows[name] = (statistics.median(envs), statistics.median(phys), statistics.median(share),
                       getattr(env.unwrapped, "frame_skip", None), model.opt.integrator, model.nv)
+    # the torque Biped's physics with Walker2d's tolerance, and with Euler
+    variants = {}
+    env = biped_env("torque")
+    env.reset(seed=0)
+    data0 = mujoco.MjData(env.model)
+    data0.qpos[:], data0.qvel[:] = env.data.qpos, env.data.qvel
+    for label, edit in (("tolerance 1e-8", ("tolerance", 1e-8)), ("Euler", ("integrator", mujoco.mjtIntegrator.mjINT_EULER))):
+        model = env.model
+        saved = getattr(model.opt, edit[0])
+        setattr(model.opt, edit[0], edit[1])
+        variants[label] = statistics.median(physics_rate(model, data0, 5 * args.steps, seed=r)[0] for r in range(args.rounds))
+        setattr(model.opt, edit[0], saved)
     print(f"{'body':<12} {'env steps/s':>12} {'physics steps/s':>16} {'resets/step':>12} "
-          f"{'frame skip':>10} {'integrator':>10} {'nv':>4}")
+          f"{'frame skip':>10} {'integrator':>10} {'nv':>4} {'ncon':>5} {'nefc':>5} {'solver it':>9}")
     for name, (e, p, s, fs, integ, nv) in rows.items():
-        print(f"{name:<12} {e:12.0f} {p:16.0f} {s:12.2f} {fs!s:>10} {mujoco.mjtIntegrator(integ).name:>10} {nv:4d}")
+        c = counts[name]
+        print(f"{name:<12} {e:12.0f} {p:16.0f} {s:12.2f} {fs!s:>10} {mujoco.mjtIntegrator(integ).name:>10} {nv:4d}"
+              f" {c['ncon']:5.1f} {c['nefc']:5.1f} {c['iterations']:9.2f}")
     m, t, w = rows["muscle"], rows["torque"], rows["Walker2d-v5"]
     print(f"muscle / torque: env {m[0] / t[0]:.2f}x, physics {m[1] / t[1]:.2f}x (target >= 0.95x)")
     print(f"per physics step, Biped torque costs {w[1] / t[1]:.2f}x Walker2d-v5's")
+    for label, rate in variants.items():
+        print(f"torque Biped physics with {label}: {rate:.0f} steps/s ({rate / t[1]:.2f}x the released settings)")
 
 
 if __name__ == "__main__":
