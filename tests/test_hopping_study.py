@@ -99,3 +99,20 @@ def test_figure_and_table_from_saved_files(tmp_path):
     table = out.with_suffix(".md").read_text()
     assert "| muscle | 100 | 2 | 0.850 (0.800..0.900) |" in table
     assert "| torque | 100 | 1 | 0.500 (0.500..0.500) |" in table
+
+
+def test_trace_files_round_trip_and_draw(tmp_path):
+    from myomorph.report.hopping import plot_traces
+
+    env = hopping.make_env("myomorph/BipedHop-torque-v0", sigma=200.0)
+    trace = hopping.rollouts(_zero, env, 2, seed=1)
+    path = hopping.save_trace(trace, tmp_path / "a_trace.npz", run="a", env="myomorph/BipedHop-torque-v0",
+                              sigma=200.0, hops="0 0")
+    back, meta = hopping.load_trace(path)
+    np.testing.assert_array_equal(back.com_height, trace.com_height)
+    assert back.falls == trace.falls and meta == {"run": "a", "env": "myomorph/BipedHop-torque-v0",
+                                                  "sigma": 200.0, "hops": "0 0"}
+    # the trace's COM is MuJoCo's subtree COM of the root after each step, and episodes are back to back
+    assert back.starts.tolist() == [0, int(back.lengths[0])] and back.com_height.size == back.lengths.sum()
+    out = plot_traces([path], tmp_path / "t.png")
+    assert out.exists() and out.stat().st_size > 5_000

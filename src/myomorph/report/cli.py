@@ -1,4 +1,4 @@
-"""``myomorph mpc-curves``, ``robustness`` and ``forces``: figures of finished sweeps (read only)."""
+"""``myomorph mpc-curves``, ``robustness``, ``forces`` and ``hop-traces``: figures of finished sweeps (read only)."""
 
 from __future__ import annotations
 
@@ -27,6 +27,13 @@ def _forces(args) -> int:
     return 0
 
 
+def _hop_traces(args) -> int:
+    from myomorph.report.hopping import plot_traces
+
+    print(f"figure: {plot_traces(args.files, args.out)}")
+    return 0
+
+
 def add_cli(subparsers) -> None:
     """Add ``mpc-curves``, ``robustness`` and ``forces`` to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
@@ -46,3 +53,8 @@ def add_cli(subparsers) -> None:
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/forces.png; forces.md beside it)")
     p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
     p.set_defaults(func=_forces)
+
+    p = subparsers.add_parser("hop-traces", help="COM-height traces of hopping runs (files of python -m myomorph.studies.hopping)")
+    p.add_argument("files", nargs="+", help="<run>_trace.npz files")
+    p.add_argument("--out", required=True, help="PNG path")
+    p.set_defaults(func=_hop_traces)

@@ -190,3 +190,61 @@ def trace_of(result: dict, k: int) -> Trace:
     """Trace ``k`` of a saved result."""
     return Trace(*(result[f"trace{k}_{key}"] for key in ("com_height", "contact", "starts", "returns", "lengths",
                                                           "pushes")), float(result[f"trace{k}_dt"]))
+
+
+def save_trace(trace: Trace, path: str | Path, **meta) -> Path:
+    """Write one :class:`Trace` (and string/number metadata such as the run's name) as ``.npz``."""
+    arrays = {k: getattr(trace, k) for k in ("com_height", "contact", "starts", "returns", "lengths", "pushes")}
+    arrays["dt"] = np.array(trace.dt)
+    arrays["falls"] = np.array(trace.falls)
+    arrays.update({f"meta_{k}": np.array(v) for k, v in meta.items()})
+    return save(arrays, path)
+
+
+def load_trace(path: str | Path) -> tuple[Trace, dict]:
+    """What :func:`save_trace` wrote: the trace and its metadata."""
+    d = load(path)
+    trace = Trace(d["com_height"], d["contact"], d["starts"], d["returns"], d["lengths"], d["pushes"],
+                  float(d["dt"]), [str(f) for f in d["falls"]])
+    return trace, {k[5:]: d[k].item() for k in d if k.startswith("meta_")}
+
+
+def policy_dir(run_dir: str | Path) -> Path:
+    """Where a run's trained policy lives: a runner run's ``mpo/`` folder, else the run itself."""
+    run_dir = Path(run_dir)
+    return run_dir / "mpo" if (run_dir / "mpo").is_dir() else run_dir
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m myomorph.studies.hopping RUN_DIR... --episodes 5 --out DIR``: play each run's
+    deterministic policy for consecutive episodes (seeds 0, 1, ...), save ``DIR/<run>_trace.npz``
+    and print returns, lengths and hops per episode; ``myomorph hop-traces`` draws the files."""
+    import argparse
+
+    from myomorph.rl import load_policy
+
+    parser = argparse.ArgumentParser(description="COM-height traces and hops per episode of trained hopping runs")
+    parser.add_argument("runs", nargs="+", help="run directories (myomorph run / myomorph train)")
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--sigma", type=float, default=0.0, help="random-force level (N m), 0 = none")
+    parser.add_argument("--out", required=True, help="folder for the <run>_trace.npz files")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"{'run':<40} {'return':>9} {'length':>7} {'hops/episode':>13}  falls")
+    for run in args.runs:
+        policy = load_policy(policy_dir(run))
+        env = make_env(policy.settings["env"], policy.settings.get("env_kwargs"), args.sigma)
+        trace = rollouts(policy, env, args.episodes, args.seed)
+        env.close()
+        hops = hops_per_episode(trace)
+        name = Path(run).name
+        save_trace(trace, out / f"{name}_trace.npz", run=name, env=policy.settings["env"], sigma=args.sigma,
+                   hops=" ".join(map(str, hops)))
+        print(f"{name:<40} {trace.returns.mean():9.1f} {trace.lengths.mean():7.1f} "
+              f"{' '.join(map(str, hops)):>13}  {','.join(f or '-' for f in trace.falls)}")
+
+
+if __name__ == "__main__":
+    main()
