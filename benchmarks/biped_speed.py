@@ -15,15 +15,30 @@
 
 Medians over rounds; the machine's other load shows in the spread, so rerun before comparing.
 
-Why a Biped physics step costs about 2x Walker2d-v5's (both RK4, timestep 0.002): RK4 evaluates
-the dynamics four times per step (with Euler the torque Biped steps ~4-7x faster), on 14 dofs
-instead of 9 (the planar root, 7 hinges and 4 knee slides); the 4 knee-coupling equality rows
-are always in the constraint problem and the feet make more contacts (about 10-16 constraint
-rows per step against Walker2d's 5); and the released solver tolerance 1e-10 takes more Newton
-iterations than Walker2d's 1e-8 (with 1e-8 the torque Biped steps ~1.4x faster). The muscle
-Biped's 14 muscles are native actuators (filter dynamics, muscle gain and bias): no Python per
-physics step, so it is as fast as the torque Biped or faster (random stimulations move the body
-less violently than random 600 N m torques, which costs fewer solver iterations).
+Why a Biped physics step costs about 1.6-2x Walker2d-v5's (both RK4, timestep 0.002): RK4
+evaluates the dynamics four times per step (with Euler the torque Biped steps 3.8x faster), on
+14 dofs instead of 9 (the planar root, 7 hinges and 4 knee slides); the 4 knee-coupling equality
+rows are always in the constraint problem and the feet make more contacts (10-16 constraint rows
+per step against Walker2d's 5). The released solver tolerance 1e-10 (Walker2d: 1e-8) matters
+little: Newton needs 1.2-1.7 iterations per step either way (1e-8: 1.03x on a quiet machine).
+
+Muscle vs torque: the muscle Biped's 14 muscles are native actuators (filter dynamics, muscle
+gain and bias), so no Python runs per physics step and the env rates are equal (1.01x measured
+with the machine quiet, 1.11x loaded). Per physics step the muscle model costs ~13 % more (0.87x):
+14 actuators with muscle curves and 14 activation states in each of the 4 RK4 stages instead of 7
+motors, and random stimulations keep the body on its feet longer than random 600 N m torques
+(3.0 contacts and 16 constraint rows per step against 1.4 and 10). Per env step the Python
+work (observation, reward, health check) is the same for both and dominates.
+
+One run, 16:09 UTC on 2026-12-15 (load ~4 on 2 cores; --rounds 3 --steps 3000):
+
+    body          env steps/s  physics steps/s  resets/step  ncon  nefc  solver it
+    muscle               2294            12634         0.02   3.0  15.8       1.23
+    torque               2281            14547         0.03   1.4  10.1       1.72
+    Walker2d-v5          4710            23208         0.05   1.0   4.9       1.41
+    muscle / torque: env 1.01x, physics 0.87x (target >= 0.95x: env steps/s)
+    per physics step, Biped torque costs 1.60x Walker2d-v5's
+    torque Biped physics with tolerance 1e-8: 1.03x; with Euler: 3.81x
 """
 
 from __future__ import annotations
