@@ -76,9 +76,10 @@ REWARD_TERMS = {
     "ArmHillBallHit": {"hit_speed", "miss_distance"},
     "FullBodySquat": {"angle", "velocity"},
     "FullBodyJump": {"height", "drift"},
+    "BipedHop": {"velocity", "alive", "effort", "joint_limit"},
 }
 # tasks that report no hand/goal distance (the jump has no target)
-NO_DISTANCE = ("FullBodyJump",)
+NO_DISTANCE = ("FullBodyJump", "BipedHop")
 
 
 @pytest.mark.parametrize("env_id", ALL)

@@ -37,6 +37,8 @@ LEARNERS: dict[str, str] = {
     "cmaes": "myomorph.experiments.adapters.cmaes:run_cmaes",
     "mpc": "myomorph.experiments.adapters.mpc:run_mpc",
     "mpo": "myomorph.experiments.adapters.mpo:run_mpo",
+    "mpo-forces": "myomorph.experiments.adapters.hopping:run_mpo_forces",
+    "mpo-peaks": "myomorph.experiments.adapters.hopping:run_mpo_peaks",
     "toy-cmaes": "myomorph.experiments.toy:run_toy_cmaes",
 }
 

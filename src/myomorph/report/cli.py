@@ -1,4 +1,5 @@
-"""``myomorph mpc-curves``, ``squat-force`` and ``robustness``: figures of finished sweeps (read only)."""
+"""``myomorph mpc-curves``, ``squat-force``, ``robustness``, ``forces``, ``hop-traces``, ``muscle-curves`` and
+``hpo-report``: figures of finished sweeps and saved files (read only)."""
 
 from __future__ import annotations
 
@@ -46,8 +47,23 @@ def _hpo_report(args) -> int:
     return 0
 
 
+def _forces(args) -> int:
+    from myomorph.report.forces import plot_sweep
+
+    out = plot_sweep(Path(args.sweep_dir), args.out, by=args.by)
+    print(f"figure: {out}\ntable: {out.with_suffix('.md')}")
+    return 0
+
+
+def _hop_traces(args) -> int:
+    from myomorph.report.hopping import plot_traces
+
+    print(f"figure: {plot_traces(args.files, args.out)}")
+    return 0
+
+
 def add_cli(subparsers) -> None:
-    """Add ``mpc-curves``, ``squat-force``, ``robustness``, ``muscle-curves`` and ``hpo-report`` to the main CLI."""
+    """Add the figure commands of this module to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/mpc_cost_over_time.png)")
@@ -78,3 +94,14 @@ def add_cli(subparsers) -> None:
     p.add_argument("--out", default=None, help="folder (default SEARCH_DIR/report)")
     p.add_argument("--iterations", type=int, nargs="+", default=[1, 2, 7], help="iterations shown (1-based)")
     p.set_defaults(func=_hpo_report)
+
+    p = subparsers.add_parser("forces", help="hopping under random forces (Fig. 10) from a sweep's forces.npz files")
+    p.add_argument("sweep_dir")
+    p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/forces.png; forces.md beside it)")
+    p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
+    p.set_defaults(func=_forces)
+
+    p = subparsers.add_parser("hop-traces", help="COM-height traces of hopping runs (files of python -m myomorph.studies.hopping)")
+    p.add_argument("files", nargs="+", help="<run>_trace.npz files")
+    p.add_argument("--out", required=True, help="PNG path")
+    p.set_defaults(func=_hop_traces)
