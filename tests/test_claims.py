@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from myomorph.experiments.claims import ARM_CLAIMS, Claim, Group, claims_table, evaluate, group_stats, verdict
+from myomorph.experiments.claims import CLAIMS, Claim, Group, claims_table, evaluate, group_stats, verdict
 from myomorph.experiments.spec import parse_spec
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
 
@@ -59,7 +59,7 @@ def test_claims_are_well_formed():
         Claim("x", "fig3_oc", "bigger", {}, ({},))
     from myomorph.experiments.spec import available_specs, load_spec
 
-    for c in ARM_CLAIMS:
+    for c in CLAIMS:
         assert c.spec in available_specs()
         axes = set(load_spec(c.spec).grid)
         for filt in (c.a, *c.b, c.where):

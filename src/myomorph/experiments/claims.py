@@ -113,6 +113,33 @@ ARM_CLAIMS: tuple[Claim, ...] = (
 )
 
 
+HOP, SQUAT, JUMP = {"task": "BipedHop"}, {"task": "FullBodySquat"}, {"task": "FullBodyJump"}
+
+#: The Biped's hopping claims (issue 10). Hopping has no hand-goal distance, so "solved" is not
+#: checked: read them with the number of env steps the runs got. The F_max-consistency claim
+#: compares the muscle sweep with a torque sweep generated from it (python -m
+#: myomorph.studies.hopping_fmax), which is not a shipped spec, so it is not a row here yet.
+BIPED_CLAIMS: tuple[Claim, ...] = (
+    Claim("Hopping (RL): the muscle Biped learns to hop with fewer steps (higher final test return)",
+          "fig3_rl_hopping", "less", M, (T,), metric="test_return_mean", higher_is_better=True),
+)
+
+#: The FullBody's claims (issue 11).
+FULL_BODY_CLAIMS: tuple[Claim, ...] = (
+    Claim("Squat (OC, c = 0.3 s): the muscle body reaches a lower cost than the torque body",
+          "fig3_oc_fullbody", "less", M, (T,), where={**SQUAT, "c": 0.3}),
+    Claim("Squat (OC): the muscle body's cost varies less across control resolutions c",
+          "fig3_oc_fullbody", "spread_less", M, (T,), where=SQUAT, across="c"),
+    Claim("Jump (OC, c = 0.3 s): the torque body jumps at least as high",
+          "fig3_oc_fullbody", "not_worse", T, (M,), where={**JUMP, "c": 0.3}),
+    Claim("MPC squat: muscle MPC's final cost varies less across the unknown hip forces",
+          "fig9_squat_mpc_force", "spread_less", M, (T,), metric="mpc_cost", across="hip_force"),
+)
+
+#: Every claim ``myomorph reproduce`` checks.
+CLAIMS: tuple[Claim, ...] = ARM_CLAIMS + BIPED_CLAIMS + FULL_BODY_CLAIMS
+
+
 @dataclass
 class Group:
     """The statistics of one group of runs (or of per-seed spreads)."""
@@ -300,5 +327,5 @@ def claims_table(results: list[ClaimResult], link: Any = None) -> list[str]:
     return lines
 
 
-__all__ = ["ARM_CLAIMS", "Claim", "ClaimResult", "Group", "KINDS", "claims_table", "evaluate", "group_stats",
+__all__ = ["ARM_CLAIMS", "BIPED_CLAIMS", "CLAIMS", "Claim", "FULL_BODY_CLAIMS", "ClaimResult", "Group", "KINDS", "claims_table", "evaluate", "group_stats",
            "verdict"]

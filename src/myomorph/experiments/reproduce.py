@@ -15,7 +15,7 @@ from pathlib import Path
 
 from myomorph.report import report
 
-from .claims import ARM_CLAIMS, Claim, claims_table, evaluate
+from .claims import CLAIMS, Claim, claims_table, evaluate
 from .runner import run_spec
 from .spec import available_specs, check_budget, load_spec
 
@@ -30,7 +30,7 @@ def study_specs() -> list[str]:
 
 def reproduce(out: str | Path, budget: str = "quick", *, specs: list[str] | None = None,
               backend: str = "process", workers: int | None = None, address: str | None = None,
-              claims: tuple[Claim, ...] = ARM_CLAIMS, run: bool = True, log=None) -> Path:
+              claims: tuple[Claim, ...] = CLAIMS, run: bool = True, log=None) -> Path:
     """Run the study specs at ``budget`` into ``out``, report them, write the claims page.
 
     Args:
