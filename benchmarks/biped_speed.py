@@ -131,26 +131,41 @@ def main() -> None:
             share.append(reset_share)
             rate, counts[name] = physics_rate(model, data0, 5 * args.steps, seed=r)
             phys.append(rate)
-        rows[name] = (statistics.median(envs), statistics.median(phys), statistics.median(share),
-                      getattr(env.unwrapped, "frame_skip", None), model.opt.integrator, model.nv)
+        rows[name] = (
+            statistics.median(envs),
+            statistics.median(phys),
+            statistics.median(share),
+            getattr(env.unwrapped, "frame_skip", None),
+            model.opt.integrator,
+            model.nv,
+        )
     # the torque Biped's physics with Walker2d's tolerance, and with Euler
     variants = {}
     env = biped_env("torque")
     env.reset(seed=0)
     data0 = mujoco.MjData(env.model)
     data0.qpos[:], data0.qvel[:] = env.data.qpos, env.data.qvel
-    for label, edit in (("tolerance 1e-8", ("tolerance", 1e-8)), ("Euler", ("integrator", mujoco.mjtIntegrator.mjINT_EULER))):
+    for label, edit in (
+        ("tolerance 1e-8", ("tolerance", 1e-8)),
+        ("Euler", ("integrator", mujoco.mjtIntegrator.mjINT_EULER)),
+    ):
         model = env.model
         saved = getattr(model.opt, edit[0])
         setattr(model.opt, edit[0], edit[1])
-        variants[label] = statistics.median(physics_rate(model, data0, 5 * args.steps, seed=r)[0] for r in range(args.rounds))
+        variants[label] = statistics.median(
+            physics_rate(model, data0, 5 * args.steps, seed=r)[0] for r in range(args.rounds)
+        )
         setattr(model.opt, edit[0], saved)
-    print(f"{'body':<12} {'env steps/s':>12} {'physics steps/s':>16} {'resets/step':>12} "
-          f"{'frame skip':>10} {'integrator':>10} {'nv':>4} {'ncon':>5} {'nefc':>5} {'solver it':>9}")
+    print(
+        f"{'body':<12} {'env steps/s':>12} {'physics steps/s':>16} {'resets/step':>12} "
+        f"{'frame skip':>10} {'integrator':>10} {'nv':>4} {'ncon':>5} {'nefc':>5} {'solver it':>9}"
+    )
     for name, (e, p, s, fs, integ, nv) in rows.items():
         c = counts[name]
-        print(f"{name:<12} {e:12.0f} {p:16.0f} {s:12.2f} {fs!s:>10} {mujoco.mjtIntegrator(integ).name:>10} {nv:4d}"
-              f" {c['ncon']:5.1f} {c['nefc']:5.1f} {c['iterations']:9.2f}")
+        print(
+            f"{name:<12} {e:12.0f} {p:16.0f} {s:12.2f} {fs!s:>10} {mujoco.mjtIntegrator(integ).name:>10} {nv:4d}"
+            f" {c['ncon']:5.1f} {c['nefc']:5.1f} {c['iterations']:9.2f}"
+        )
     m, t, w = rows["muscle"], rows["torque"], rows["Walker2d-v5"]
     print(f"muscle / torque: env {m[0] / t[0]:.2f}x, physics {m[1] / t[1]:.2f}x (target >= 0.95x)")
     print(f"per physics step, Biped torque costs {w[1] / t[1]:.2f}x Walker2d-v5's")

@@ -28,7 +28,10 @@ ENVS = {
     "pd": "myomorph/ArmReachPrecise-pd-v0",
     "lowpass-fast": "myomorph/ArmReachPrecise-lowpass-fast-v0",
     "lowpass-slow": "myomorph/ArmReachPrecise-lowpass-slow-v0",
-    "muscle (reference, Python per step)": ("myomorph/ArmReachPrecise-muscle-v0", {"morphology_kwargs": {"implementation": "reference"}}),
+    "muscle (reference, Python per step)": (
+        "myomorph/ArmReachPrecise-muscle-v0",
+        {"morphology_kwargs": {"implementation": "reference"}},
+    ),
     "Reacher-v5": "Reacher-v5",
 }
 
@@ -63,15 +66,19 @@ def main() -> None:
         for name, env in envs.items():
             rates[name].append(rate(env, actions[name]))
     med = {name: statistics.median(r) for name, r in rates.items()}
-    print(f"env_speed: {args.steps} steps x {args.rounds} rounds, median; mujoco {mujoco.__version__}, "
-          f"gymnasium {gym.__version__}, {platform.processor() or platform.machine()}")
+    print(
+        f"env_speed: {args.steps} steps x {args.rounds} rounds, median; mujoco {mujoco.__version__}, "
+        f"gymnasium {gym.__version__}, {platform.processor() or platform.machine()}"
+    )
     print(f"{'env':40s} {'steps/s':>10s} {'vs torque':>10s} {'vs Reacher-v5':>14s}")
     for name, r in med.items():
         print(f"{name:40s} {r:10.0f} {r / med['torque']:10.3f} {r / med['Reacher-v5']:14.3f}")
     ok_muscle = med["muscle"] >= 0.95 * med["torque"]
     ok_reacher = all(med[n] >= med["Reacher-v5"] for n in ("muscle", "torque", "pd", "lowpass-fast", "lowpass-slow"))
-    print(f"target muscle >= 0.95x torque: {'met' if ok_muscle else 'NOT met'}; "
-          f"native envs >= 1.0x Reacher-v5: {'met' if ok_reacher else 'NOT met'}")
+    print(
+        f"target muscle >= 0.95x torque: {'met' if ok_muscle else 'NOT met'}; "
+        f"native envs >= 1.0x Reacher-v5: {'met' if ok_reacher else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":

@@ -56,8 +56,10 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--c", type=float, default=0.3)
     args = parser.parse_args()
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load "
-          f"{os.getloadavg()[0]:.1f}; workers {args.workers}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load "
+        f"{os.getloadavg()[0]:.1f}; workers {args.workers}"
+    )
     results = {}
     for morphology in ("muscle", "torque"):
         problem = ControlProblem({"task": "FullBodySquat", "morphology": morphology}, c=args.c, workers=args.workers)
@@ -70,9 +72,11 @@ def main() -> None:
             problem.close()
         per100 = wall / args.generations * 100
         results[morphology] = per100
-        print(f"{morphology:7s} generation of 36 squats: {rate:7.1f} rollouts/s | CMA-ES 36 x {args.generations}: "
-              f"{wall:7.1f} s (best cost {state.best_cost:.2f})"
-              + ("" if args.generations == 100 else f" -> 36 x 100 extrapolated: {per100:7.1f} s"))
+        print(
+            f"{morphology:7s} generation of 36 squats: {rate:7.1f} rollouts/s | CMA-ES 36 x {args.generations}: "
+            f"{wall:7.1f} s (best cost {state.best_cost:.2f})"
+            + ("" if args.generations == 100 else f" -> 36 x 100 extrapolated: {per100:7.1f} s")
+        )
     ratio = results["muscle"] / results["torque"]
     print(f"muscle / torque run time: {ratio:.2f}x (target <= 3x: {'met' if ratio <= 3 else 'NOT met'})")
 

@@ -67,8 +67,10 @@ def integrator_study() -> None:
     print("\nintegrator study (1 ms physics steps; max |F_MTU - F_ref| [N], mus01 / standard)")
     for name, l_of, u_of, T in scenarios:
         F_ref, jmax = _simulate(P, l_of, u_of, T, 100, "rk4", track_jacobian=True)
-        print(f"  {name}: F_ref in [{F_ref.min():.0f}, {F_ref.max():.0f}] N, max |dv/dl_CE| = "
-              f"{jmax[0]:.0f} / {jmax[1]:.0f} 1/s")
+        print(
+            f"  {name}: F_ref in [{F_ref.min():.0f}, {F_ref.max():.0f}] N, max |dv/dl_CE| = "
+            f"{jmax[0]:.0f} / {jmax[1]:.0f} 1/s"
+        )
         for method, n_sub in _CONFIGS:
             F, _ = _simulate(P, l_of, u_of, T, n_sub, method)
             err = np.abs(F - F_ref).max(axis=0)

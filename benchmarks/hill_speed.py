@@ -101,8 +101,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=90, help="control steps per simulation (0.9 s)")
     parser.add_argument("--batch", type=int, default=36)
     parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--integrator", choices=["euler", "implicitfast", "rk4"], default=None,
-                        help="override MuJoCo's integrator of both bodies (default: the MJCF's, RK4)")
+    parser.add_argument(
+        "--integrator",
+        choices=["euler", "implicitfast", "rk4"],
+        default=None,
+        help="override MuJoCo's integrator of both bodies (default: the MJCF's, RK4)",
+    )
     parser.add_argument("--body", choices=["test", "arm_hill"], default="test")
     args = parser.parse_args()
     global INTEGRATOR, BODY
@@ -134,10 +138,12 @@ def main() -> None:
     base = med["torque rollout, 1 thread"]
     model = hill_env.model
     integrator = mujoco.mjtIntegrator(model.opt.integrator).name
-    print(f"hill_speed ({args.body} arm): {args.batch} x {args.steps} control steps x "
-          f"{hill_env.frame_skip} physics steps (dt {model.opt.timestep * 1e3:g} ms, {integrator}), median of {args.rounds} rounds; "
-          f"muscle RK4 x{hill_env.morphology.n_substeps} substeps; mujoco {mujoco.__version__}, "
-          f"{platform.processor() or platform.machine()}, {cores} cores")
+    print(
+        f"hill_speed ({args.body} arm): {args.batch} x {args.steps} control steps x "
+        f"{hill_env.frame_skip} physics steps (dt {model.opt.timestep * 1e3:g} ms, {integrator}), median of {args.rounds} rounds; "
+        f"muscle RK4 x{hill_env.morphology.n_substeps} substeps; mujoco {mujoco.__version__}, "
+        f"{platform.processor() or platform.machine()}, {cores} cores"
+    )
     print(f"{'run':32s} {'physics steps/s':>16s} {'vs torque rollout 1 thread':>27s}")
     for name, r in med.items():
         print(f"{name:32s} {r:16.0f} {r / base:27.3f}")

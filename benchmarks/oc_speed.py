@@ -31,10 +31,14 @@ def main() -> None:
     parser.add_argument("--popsize", type=int, default=36)
     parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
     args = parser.parse_args()
-    print(f"oc_speed: ArmHillSmoothReach, {args.popsize} x {args.generations}, 0.9 s, c = 0.3 s; "
-          f"mujoco {mujoco.__version__}, {platform.machine()}")
-    print(f"{'morphology':10s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
-          f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s}")
+    print(
+        f"oc_speed: ArmHillSmoothReach, {args.popsize} x {args.generations}, 0.9 s, c = 0.3 s; "
+        f"mujoco {mujoco.__version__}, {platform.machine()}"
+    )
+    print(
+        f"{'morphology':10s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
+        f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s}"
+    )
     for morph in ("muscle", "torque"):
         args_env = {"task": "ArmHillSmoothReach", "morphology": morph}
         problem = ControlProblem(args_env, duration=0.9, c=0.3, workers=args.workers)
@@ -49,8 +53,10 @@ def main() -> None:
         naive.simulate(problem.param.controls(x))
         naive_rate = args.popsize / (time.perf_counter() - start)
         problem.close()
-        print(f"{morph:10s} {wall:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
-              f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f}")
+        print(
+            f"{morph:10s} {wall:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
+            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f}"
+        )
 
 
 if __name__ == "__main__":

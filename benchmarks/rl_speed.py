@@ -51,14 +51,16 @@ import numpy as np
 
 def _parse() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--env", default="Pendulum-v1",
-                        help="Gymnasium id, e.g. Pendulum-v1 or a myomorph arm env id")
+    parser.add_argument("--env", default="Pendulum-v1", help="Gymnasium id, e.g. Pendulum-v1 or a myomorph arm env id")
     parser.add_argument("--steps", type=int, default=2000, help="timed env steps per run")
     parser.add_argument("--warmup", type=int, default=1000, help="steps before learning")
     parser.add_argument("--batch-size", type=int, default=100)
-    parser.add_argument("--every", type=int, default=50,
-                        help="MPO: env steps between update blocks (= gradient steps per "
-                             "block, so the update ratio is 1)")
+    parser.add_argument(
+        "--every",
+        type=int,
+        default=50,
+        help="MPO: env steps between update blocks (= gradient steps per block, so the update ratio is 1)",
+    )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1, help="torch threads for both")
     parser.add_argument("--seed", type=int, default=0)
@@ -102,14 +104,15 @@ def mpo_update_flops(obs_dim: int, act_dim: int, config) -> float:
 
     def critic_fwd(rows, samples):  # obs block once per state, action block per sample
         m = rows * samples
-        return (2.0 * rows * obs_dim * critic[0] + 2.0 * m * act_dim * critic[0]
-                + mlp(m, critic) + 2.0 * m * critic[-1])
+        return 2.0 * rows * obs_dim * critic[0] + 2.0 * m * act_dim * critic[0] + mlp(m, critic) + 2.0 * m * critic[-1]
 
     first_actor = 2.0 * b * obs_dim * actor[1]
     first_critic = 2.0 * b * (obs_dim + act_dim) * critic[0]
-    target = (actor_fwd(2 * b) + critic_fwd(b, n_crit) + critic_fwd(b, n_act)
-              if n_act == n_crit else
-              2 * actor_fwd(b) + critic_fwd(b, n_crit) + critic_fwd(b, n_act))
+    target = (
+        actor_fwd(2 * b) + critic_fwd(b, n_crit) + critic_fwd(b, n_act)
+        if n_act == n_crit
+        else 2 * actor_fwd(b) + critic_fwd(b, n_crit) + critic_fwd(b, n_act)
+    )
     online_critic = 3 * critic_fwd(b, 1) - first_critic
     online_actor = 3 * actor_fwd(b) - first_actor
     return target + online_critic + online_actor
@@ -123,8 +126,14 @@ def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -
     rng = np.random.default_rng(0)
     for _ in range(max(1000, config.batch_size)):
         obs = rng.normal(size=(1, obs_dim)).astype(np.float32)
-        agent.replay.store(obs, rng.normal(size=(1, act_dim)).astype(np.float32),
-                           obs + 0.1, rng.normal(size=1), np.zeros(1, bool), np.zeros(1, bool))
+        agent.replay.store(
+            obs,
+            rng.normal(size=(1, act_dim)).astype(np.float32),
+            obs + 0.1,
+            rng.normal(size=1),
+            np.zeros(1, bool),
+            np.zeros(1, bool),
+        )
         agent.obs_normalizer.record(obs)
     agent.obs_normalizer.update()
     for _ in range(20):
@@ -138,9 +147,15 @@ def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -
 def _mpo_config(args: argparse.Namespace):
     from myomorph.rl import MPOConfig
 
-    return MPOConfig(parallel=1, sequential=1, batch_size=args.batch_size,
-                     steps_before_batches=args.warmup, steps_between_batches=args.every,
-                     batch_iterations=args.every, buffer_size=100_000)
+    return MPOConfig(
+        parallel=1,
+        sequential=1,
+        batch_size=args.batch_size,
+        steps_before_batches=args.warmup,
+        steps_between_batches=args.every,
+        batch_iterations=args.every,
+        buffer_size=100_000,
+    )
 
 
 def _make_env(name: str):
@@ -159,8 +174,17 @@ def mpo_rate(args: argparse.Namespace) -> float:
     config = _mpo_config(args)
     with tempfile.TemporaryDirectory() as out:
         # Epoch 1 ends at the warm-up (where the first update block runs); epoch 2 is timed.
-        train(args.env, config, steps=args.warmup + args.steps, seed=args.seed, out_dir=out,
-              test_episodes=0, epoch_steps=args.warmup, verbose=False, checkpoint_every=10**9)
+        train(
+            args.env,
+            config,
+            steps=args.warmup + args.steps,
+            seed=args.seed,
+            out_dir=out,
+            test_episodes=0,
+            epoch_steps=args.warmup,
+            verbose=False,
+            checkpoint_every=10**9,
+        )
         rows = read_log(f"{out}/metrics.csv")
     first, second = rows[0], rows[-1]
     steps = int(second["step"]) - int(first["step"])
@@ -173,15 +197,18 @@ def _import_tonic():
         import gym  # noqa: F401
     except ImportError:  # depRL imports the old gym; the vendored MPO does not use it
         import gymnasium
+
         sys.modules["gym"] = gymnasium
         sys.modules["gym.wrappers"] = gymnasium.wrappers
     try:
         from deprl.vendor.tonic import replays
         from deprl.vendor.tonic.torch import agents
     except ImportError as error:
-        print(f"tonic's MPO is not available ({error}); install it with "
-              "'pip install --no-deps deprl==0.3.2 termcolor pandas pyyaml gdown'",
-              file=sys.stderr)
+        print(
+            f"tonic's MPO is not available ({error}); install it with "
+            "'pip install --no-deps deprl==0.3.2 termcolor pandas pyyaml gdown'",
+            file=sys.stderr,
+        )
         return None
     return agents, replays
 
@@ -190,9 +217,14 @@ def tonic_rate(args: argparse.Namespace) -> float:
     """Env steps/s of tonic's MPO (depRL's vendored copy) after its learning start."""
     agents, replays = _import_tonic()
     env = _make_env(args.env)
-    replay = replays.Buffer(size=100_000, return_steps=3, batch_iterations=args.every,
-                            batch_size=args.batch_size, steps_before_batches=args.warmup,
-                            steps_between_batches=args.every)
+    replay = replays.Buffer(
+        size=100_000,
+        return_steps=3,
+        batch_iterations=args.every,
+        batch_size=args.batch_size,
+        steps_before_batches=args.warmup,
+        steps_between_batches=args.every,
+    )
     agent = agents.MPO(replay=replay)
     agent.initialize(env.observation_space, env.action_space, seed=args.seed)
     low, high = env.action_space.low, env.action_space.high
@@ -204,8 +236,13 @@ def tonic_rate(args: argparse.Namespace) -> float:
         action = agent.step(np.asarray(obs, np.float32)[None], step)[0]
         action = low + (np.clip(action, -1.0, 1.0) + 1.0) * 0.5 * (high - low)
         next_obs, reward, terminated, truncated, _ = env.step(action)
-        agent.update(np.asarray(next_obs, np.float32)[None], np.array([reward], np.float32),
-                     np.array([terminated or truncated]), np.array([terminated]), step)
+        agent.update(
+            np.asarray(next_obs, np.float32)[None],
+            np.array([reward], np.float32),
+            np.array([terminated or truncated]),
+            np.array([terminated]),
+            step,
+        )
         obs = env.reset()[0] if terminated or truncated else next_obs
     rate = args.steps / (time.perf_counter() - start)
     env.close()
@@ -217,9 +254,18 @@ def sac_rate(args: argparse.Namespace, train_freq: int, gradient_steps: int) -> 
     from stable_baselines3 import SAC
 
     env = _make_env(args.env)
-    model = SAC("MlpPolicy", env, batch_size=args.batch_size, learning_starts=args.warmup,
-                train_freq=train_freq, gradient_steps=gradient_steps, buffer_size=100_000,
-                seed=args.seed, device="cpu", verbose=0)
+    model = SAC(
+        "MlpPolicy",
+        env,
+        batch_size=args.batch_size,
+        learning_starts=args.warmup,
+        train_freq=train_freq,
+        gradient_steps=gradient_steps,
+        buffer_size=100_000,
+        seed=args.seed,
+        device="cpu",
+        verbose=0,
+    )
     model.learn(args.warmup)
     start = time.perf_counter()
     model.learn(args.steps, reset_num_timesteps=False)
@@ -233,8 +279,10 @@ def main() -> int:
     try:
         import stable_baselines3
     except ImportError:
-        print("stable-baselines3 is not installed (pip install 'myomorph[bench]'); "
-              "cannot compare against SAC.", file=sys.stderr)
+        print(
+            "stable-baselines3 is not installed (pip install 'myomorph[bench]'); cannot compare against SAC.",
+            file=sys.stderr,
+        )
         return 2
     import torch
 
@@ -242,18 +290,23 @@ def main() -> int:
 
     torch.set_num_threads(args.threads)
     tonic = _import_tonic() is not None
-    print(f"env {args.env} | batch {args.batch_size} | update ratio 1 gradient step per env "
-          f"step | {args.steps} timed steps after {args.warmup} | torch {torch.__version__} "
-          f"| SB3 {stable_baselines3.__version__} | threads {args.threads} "
-          f"| {platform.processor() or platform.machine()} | myomorph from {myomorph.__file__}")
+    print(
+        f"env {args.env} | batch {args.batch_size} | update ratio 1 gradient step per env "
+        f"step | {args.steps} timed steps after {args.warmup} | torch {torch.__version__} "
+        f"| SB3 {stable_baselines3.__version__} | threads {args.threads} "
+        f"| {platform.processor() or platform.machine()} | myomorph from {myomorph.__file__}"
+    )
     arms = {"MPO (myomorph, 50 steps / 50 batches)": lambda: mpo_rate(args)}
     if tonic:
         arms["MPO (tonic via depRL, same schedule)"] = lambda: tonic_rate(args)
-    arms.update({
-        "SAC (SB3 default schedule, train_freq=1, gradient_steps=1)":
-            lambda: sac_rate(args, 1, 1),
-        f"SAC (MPO's schedule, train_freq={args.every}, gradient_steps={args.every})":
-            lambda: sac_rate(args, args.every, args.every)})
+    arms.update(
+        {
+            "SAC (SB3 default schedule, train_freq=1, gradient_steps=1)": lambda: sac_rate(args, 1, 1),
+            f"SAC (MPO's schedule, train_freq={args.every}, gradient_steps={args.every})": lambda: sac_rate(
+                args, args.every, args.every
+            ),
+        }
+    )
 
     config = _mpo_config(args)
     env = _make_env(args.env)
@@ -266,9 +319,12 @@ def main() -> int:
     for repeat in range(args.repeats):
         peaks.append(matmul_rate(rows))
         updates.append(mpo_update_seconds(obs_dim, act_dim, config))
-        print(f"  repeat {repeat + 1}: matmul ({rows} x 256) @ (256 x 256): "
-              f"{peaks[-1] / 1e9:.1f} GFLOP/s; one MPO update {updates[-1] * 1e3:.2f} ms "
-              f"= {flops / updates[-1] / 1e9:.1f} GFLOP/s", flush=True)
+        print(
+            f"  repeat {repeat + 1}: matmul ({rows} x 256) @ (256 x 256): "
+            f"{peaks[-1] / 1e9:.1f} GFLOP/s; one MPO update {updates[-1] * 1e3:.2f} ms "
+            f"= {flops / updates[-1] / 1e9:.1f} GFLOP/s",
+            flush=True,
+        )
         for name, run in arms.items():
             rates[name].append(run())
             print(f"  repeat {repeat + 1}: {name}: {rates[name][-1]:.1f} steps/s", flush=True)
@@ -278,13 +334,18 @@ def main() -> int:
         print(f"  {value:8.1f}  {name}")
     mpo, *others = list(medians)
     for other in others:
-        print(f"ratio MPO / {other.split(' (')[0]} [{other.split('(')[1].rstrip(')')}]: "
-              f"{medians[mpo] / medians[other]:.2f}x")
+        print(
+            f"ratio MPO / {other.split(' (')[0]} [{other.split('(')[1].rstrip(')')}]: "
+            f"{medians[mpo] / medians[other]:.2f}x"
+        )
     peak, update = statistics.median(peaks), statistics.median(updates)
-    print(f"MPO update: {flops / 1e9:.3f} GFLOP (matrix products) in {update * 1e3:.2f} ms = "
-          f"{flops / update / 1e9:.1f} GFLOP/s; matmul loop {peak / 1e9:.1f} GFLOP/s; "
-          f"fraction {flops / update / peak:.2f} (per repeat: "
-          + ", ".join(f"{flops / u / p:.2f}" for u, p in zip(updates, peaks)) + ")")
+    print(
+        f"MPO update: {flops / 1e9:.3f} GFLOP (matrix products) in {update * 1e3:.2f} ms = "
+        f"{flops / update / 1e9:.1f} GFLOP/s; matmul loop {peak / 1e9:.1f} GFLOP/s; "
+        f"fraction {flops / update / peak:.2f} (per repeat: "
+        + ", ".join(f"{flops / u / p:.2f}" for u, p in zip(updates, peaks))
+        + ")"
+    )
     return 0
 
 

@@ -39,9 +39,16 @@ def replay_frames(run_dir: Path, frames: int, size: tuple[int, int]) -> tuple[st
             if env.step(controls[k])[4]["diverged"]:
                 break
     renderer.close()
-    cost = json.loads((run_dir / "result.json").read_text()).get("best_cost", float("nan")) \
-        if (run_dir / "result.json").exists() else float("nan")
-    return f"{cfg['task']} {cfg['morphology']} (c={cfg['c']}, {cfg['generations']} gen., cost {cost:.3g})", images, times
+    cost = (
+        json.loads((run_dir / "result.json").read_text()).get("best_cost", float("nan"))
+        if (run_dir / "result.json").exists()
+        else float("nan")
+    )
+    return (
+        f"{cfg['task']} {cfg['morphology']} (c={cfg['c']}, {cfg['generations']} gen., cost {cost:.3g})",
+        images,
+        times,
+    )
 
 
 def main() -> None:

@@ -88,7 +88,9 @@ STUB = 0.02
 ENDS = {
     "HFL": (("pelvis", (0.0, 0.0, 0.16)), None),  # iliopsoas from the lumbar spine / iliac fossa
     "GLU": (("pelvis", (-0.17, 0.0, 0.13)), None),  # from the iliac crest and sacrum
-    "HAM": (None, None), "RF": (None, None), "VAS": (None, None),
+    "HAM": (None, None),
+    "RF": (None, None),
+    "VAS": (None, None),
     "GAS": (None, ("calcn", (-0.005, 0.0, -0.01))),
     "SOL": (("tibia", (-0.02, 0.0, -0.15)), ("calcn", (-0.005, 0.0, -0.01))),
     "TA": (("tibia", (0.02, 0.0, -0.15)), ("calcn", (0.12, 0.0, 0.0))),
@@ -117,9 +119,11 @@ def trunk_inertial():
     parts = [(m_head, head)]
     for s in (1, -1):
         sh = (SHOULDER[0], s * SHOULDER[1], SHOULDER[2])
-        parts += [(m_ua, (sh[0], sh[1], sh[2] - UPPER_ARM["com"] * l_ua)),
-                  (m_fa, (sh[0], sh[1], sh[2] - l_ua - FOREARM["com"] * l_fa)),
-                  (m_h, (sh[0], sh[1], sh[2] - l_ua - l_fa - HAND["com_below_wrist"]))]
+        parts += [
+            (m_ua, (sh[0], sh[1], sh[2] - UPPER_ARM["com"] * l_ua)),
+            (m_fa, (sh[0], sh[1], sh[2] - l_ua - FOREARM["com"] * l_fa)),
+            (m_h, (sh[0], sh[1], sh[2] - l_ua - l_fa - HAND["com_below_wrist"])),
+        ]
     m_rest = sum(m for m, _ in parts)
     m_trunk = TORSO_OS["mass"] - m_rest
     com = [(TORSO_OS["mass"] * TORSO_OS["com"][i] - sum(m * p[i] for m, p in parts)) / m_trunk for i in range(3)]
@@ -159,10 +163,12 @@ def tendon_xml(name: str, side: str, crossings, ends) -> tuple[str, dict[str, li
             side_pos = (jp[0] + s * rs * math.cos(a), jp[1], jp[2] + rs * math.sin(a) * cu[2])
         sites.setdefault(pb, []).append(f'<site name="{tag}_side" class="side" pos="{f(*side_pos)}"/>')
         sites.setdefault(cb, []).append(f'<site name="{tag}_b" pos="{f(*cv)}"/>')
-        geoms.setdefault(cb, []).append(
-            f'<geom name="{tag}_wrap" class="wrap" size="{r:.6g} 0.02" zaxis="0 1 0"/>')
-        path += [f'<site site="{tag}_a"/>', f'<geom geom="{tag}_wrap" sidesite="{tag}_side"/>',
-                 f'<site site="{tag}_b"/>']
+        geoms.setdefault(cb, []).append(f'<geom name="{tag}_wrap" class="wrap" size="{r:.6g} 0.02" zaxis="0 1 0"/>')
+        path += [
+            f'<site site="{tag}_a"/>',
+            f'<geom geom="{tag}_wrap" sidesite="{tag}_side"/>',
+            f'<site site="{tag}_b"/>',
+        ]
         if first is None:
             first = (pb, tuple(pv[i] + STUB * pu[i] for i in range(3)))
         last = (cb, tuple(cv[i] + STUB * cu[i] for i in range(3)))
@@ -186,7 +192,7 @@ def main() -> None:
     head_I = gyr_inertia(m_head, HEAD["length"] * STATURE_SCALE, HEAD["r_gyr"])
     ua_I = gyr_inertia(m_ua, l_ua, UPPER_ARM["r_gyr"])
     fa_I = gyr_inertia(m_fa, l_fa, FOREARM["r_gyr"])
-    hand_I = tuple(m_h * k ** 2 for k in HAND["r_gyr_abs"])
+    hand_I = tuple(m_h * k**2 for k in HAND["r_gyr_abs"])
     z0 = -(HIP[2] + KNEE[2] + ANKLE[2] + CALCN_POS[2]) + SOLE_BELOW_CALCN
 
     tendons, sites, geoms = [], {}, {}
@@ -251,22 +257,30 @@ def main() -> None:
         <body name="upper_arm_{side}" pos="{f(*sh)}">
           <joint name="shoulder_flex_{side}" class="shoulder" axis="0 -1 0" range="-1.0 3.0"/>
           <joint name="shoulder_abd_{side}" class="shoulder" axis="{abd_axis}" range="-0.2 2.5"/>
-          <inertial pos="0 0 {-UPPER_ARM['com'] * l_ua:.6g}" mass="{m_ua:.6g}" diaginertia="{f(*ua_I)}"/>
+          <inertial pos="0 0 {-UPPER_ARM["com"] * l_ua:.6g}" mass="{m_ua:.6g}" diaginertia="{f(*ua_I)}"/>
           <geom name="upper_arm_{side}" type="capsule" fromto="0 0 -0.02 0 0 {-l_ua + 0.02:.6g}" size="0.04"/>
           <body name="forearm_{side}" pos="0 0 {-l_ua:.6g}">
             <joint name="elbow_{side}" class="elbow" axis="0 -1 0" range="0 2.5"/>
-            <inertial pos="0 0 {-FOREARM['com'] * l_fa:.6g}" mass="{m_fa:.6g}" diaginertia="{f(*fa_I)}"/>
+            <inertial pos="0 0 {-FOREARM["com"] * l_fa:.6g}" mass="{m_fa:.6g}" diaginertia="{f(*fa_I)}"/>
             <geom name="forearm_{side}" type="capsule" fromto="0 0 -0.02 0 0 {-l_fa + 0.02:.6g}" size="0.032"/>
             <body name="hand_{side}" pos="0 0 {-l_fa:.6g}">
-              <inertial pos="0 0 {-HAND['com_below_wrist']:.6g}" mass="{m_h:.6g}" diaginertia="{f(*hand_I)}"/>
+              <inertial pos="0 0 {-HAND["com_below_wrist"]:.6g}" mass="{m_h:.6g}" diaginertia="{f(*hand_I)}"/>
               <geom name="hand_{side}" type="sphere" pos="0 0 -0.06" size="0.045"/>
             </body>
           </body>
         </body>"""
 
     header = HEADER.format(
-        m_head=m_head, m_trunk=m_trunk, m_ua=m_ua, m_fa=m_fa, m_h=m_h, l_ua=l_ua, l_fa=l_fa,
-        trunk_com=f(*[round(c, 6) + 0.0 for c in trunk_com]), trunk_I=f(*trunk_I), z0=z0,
+        m_head=m_head,
+        m_trunk=m_trunk,
+        m_ua=m_ua,
+        m_fa=m_fa,
+        m_h=m_h,
+        l_ua=l_ua,
+        l_fa=l_fa,
+        trunk_com=f(*[round(c, 6) + 0.0 for c in trunk_com]),
+        trunk_I=f(*trunk_I),
+        z0=z0,
     )
     xml = f"""{header}
 <mujoco model="full_body">
@@ -324,7 +338,7 @@ def main() -> None:
 {chr(10).join(tendons)}
   </tendon>
   <keyframe>
-    <key name="stand" qpos="{f(0, 0, z0 - STAND_PENETRATION, 1, 0, 0, 0)} {' '.join(['0'] * 14)}"/>
+    <key name="stand" qpos="{f(0, 0, z0 - STAND_PENETRATION, 1, 0, 0, 0)} {" ".join(["0"] * 14)}"/>
   </keyframe>
 </mujoco>
 """

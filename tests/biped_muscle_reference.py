@@ -61,8 +61,9 @@ def fv(V):
 def fp(L):
     L = np.asarray(L, float)
     b = 0.5 * (1 + LMAX)
-    return np.where(L <= 1, 0.0, np.where(L <= b, FPMAX * 0.5 * ((L - 1) / (b - 1)) ** 2,
-                                          FPMAX * (0.5 + (L - b) / (b - 1))))
+    return np.where(
+        L <= 1, 0.0, np.where(L <= b, FPMAX * 0.5 * ((L - 1) / (b - 1)) ** 2, FPMAX * (0.5 + (L - b) / (b - 1)))
+    )
 
 
 def pair(q, dq, act, f_max=F_MAX, vmax=VMAX, **geometry_kwargs):

@@ -49,7 +49,7 @@ def test_pd_tracks_a_step_without_oscillation():
         q = np.array([env.step(action)[0][joint] for _ in range(200)])
         assert abs(q[-1] - target) < 0.01 * target  # tracked within 1 %
         assert q.max() < target * 1.02  # no more than 2 % overshoot
-        assert np.all(np.abs(np.diff(q[q.argmax():])) < 1e-2)  # no ringing after the peak
+        assert np.all(np.abs(np.diff(q[q.argmax() :])) < 1e-2)  # no ringing after the peak
 
 
 def test_pd_with_gravity_leaves_a_gravity_offset():
@@ -75,8 +75,9 @@ def test_pd_gains_applies_the_gains_it_is_given():
     from myomorph.models import arm_mujoco
     from myomorph.tasks import Reaching
 
-    env = MorphologyEnv(arm_mujoco(), "pd-gains", Reaching(qvel_noise=0.0),
-                        morphology_kwargs={"target": [0.5, -0.2], "tau_max": 30.0})
+    env = MorphologyEnv(
+        arm_mujoco(), "pd-gains", Reaching(qvel_noise=0.0), morphology_kwargs={"target": [0.5, -0.2], "tau_max": 30.0}
+    )
     env.reset(seed=0)
     env.data.qpos[:] = [0.1, 0.3]
     env.data.qvel[:] = [0.5, -1.0]
@@ -84,6 +85,7 @@ def test_pd_gains_applies_the_gains_it_is_given():
     kp, kd = np.array([20.0, 40.0]), np.array([3.0, 5.0])
     env.morphology.apply_action(env.model, env.data, np.concatenate([kp / 300.0, kd / 50.0]))
     import mujoco
+
     mujoco.mj_forward(env.model, env.data)
     expected = kp * (np.array([0.5, -0.2]) - env.data.qpos) - kd * env.data.qvel
     np.testing.assert_allclose(env.data.qfrc_actuator, np.clip(expected, -30, 30), atol=1e-12)

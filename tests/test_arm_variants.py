@@ -12,9 +12,20 @@ def test_released_code_preset_is_the_papers_rates_with_the_released_schedule():
     for morph in ("muscle", "torque", "pd"):
         paper, released = (agent_preset("ArmReachPrecise", morph, p) for p in ("paper", "released-code"))
         assert {k: released[k] for k in paper} == paper
-        assert (released["batch_size"], released["steps_between_batches"], released["batch_iterations"]) == (256, 1000, 30)
-    cfg = training_config(dict(MPO_DEFAULTS, task="ArmReachPrecise", morphology="muscle",
-                               agent_preset="released-code", agent={"batch_size": 128}))
+        assert (released["batch_size"], released["steps_between_batches"], released["batch_iterations"]) == (
+            256,
+            1000,
+            30,
+        )
+    cfg = training_config(
+        dict(
+            MPO_DEFAULTS,
+            task="ArmReachPrecise",
+            morphology="muscle",
+            agent_preset="released-code",
+            agent={"batch_size": 128},
+        )
+    )
     agent = MPOConfig.from_dict(cfg["agent"])  # the spec's agent table wins over the preset
     assert agent.batch_size == 128 and agent.steps_between_batches == 1000 and agent.batch_iterations == 30
     # updates per env step: Table 4's schedule 50 / 50 = 1, the released one 30 / 1000
@@ -36,7 +47,9 @@ def test_jerk_weight_spec():
     assert {r.config["morphology"] for r in runs} == {"muscle", "torque"}
 
 
-@pytest.mark.parametrize("name, masses", [("actuators_30nm", [0.5, 1.0, 1.5, 2.0]), ("actuators_60nm", [1.0, 2.0, 3.0, 4.0])])
+@pytest.mark.parametrize(
+    "name, masses", [("actuators_30nm", [0.5, 1.0, 1.5, 2.0]), ("actuators_60nm", [1.0, 2.0, 3.0, 4.0])]
+)
 def test_chaotic_load_sweeps(name, masses):
     run = load_spec(name).expand()[0]
     assert [r["mass"] for r in run.config["robustness"]] == masses
@@ -80,8 +93,10 @@ def test_hpo_figures_from_hpo_json(tmp_path):
     rng = np.random.default_rng(0)
     its = []
     for k in range(7):
-        sets = [{"agent.lr_actor": float(10 ** rng.uniform(-4, -2)), "agent.clip_actor": float(10 ** rng.uniform(-7, -4))}
-                for _ in range(6)]
+        sets = [
+            {"agent.lr_actor": float(10 ** rng.uniform(-4, -2)), "agent.clip_actor": float(10 ** rng.uniform(-7, -4))}
+            for _ in range(6)
+        ]
         scores = [float(-2000 + 100 * k + rng.normal(0, 50)) for _ in sets]
         scores[0] = None if k == 0 else scores[0]  # a failed run
         its.append({"iteration": k, "sets": sets, "scores": scores, "complete": True})

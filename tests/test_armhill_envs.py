@@ -63,7 +63,11 @@ def test_pd_tracks_a_step_without_overshoot():
 def extra_task(monkeypatch):
     """A throwaway task family with overrides for ``muscle`` (a factory) and ``fake`` (an alias)."""
     entry = TaskEntry(
-        arm_hill, SmoothReach, ("torque", "muscle", "fake"), 90, "test only",
+        arm_hill,
+        SmoothReach,
+        ("torque", "muscle", "fake"),
+        90,
+        "test only",
         morphology_defaults={"muscle": {"tau_max": 7.0}, "fake": {"tau_max": 5.0}},
         morphology_overrides={"muscle": lambda **kw: Torque(**kw), "fake": "torque"},
     )

@@ -8,9 +8,27 @@ from mujoco import rollout
 from myomorph.health import disable_autoreset
 from myomorph.models import arm_hill
 from myomorph.models.arm_hill import (
-    BALL_RADIUS, BALL_START, HAND_RADIUS, I1, I2, L1, L2, M1, M2, PUBLISHED_MOMENT_ARMS, SENSORS,
-    TENDON_LENGTH_RANGE, TENDONS, gravity_torque, hand_ball_contacts, hand_position, moment_arms,
-    remove_ball, sensor_samples, sensor_slices, state_samples,
+    BALL_RADIUS,
+    BALL_START,
+    HAND_RADIUS,
+    I1,
+    I2,
+    L1,
+    L2,
+    M1,
+    M2,
+    PUBLISHED_MOMENT_ARMS,
+    SENSORS,
+    TENDON_LENGTH_RANGE,
+    TENDONS,
+    gravity_torque,
+    hand_ball_contacts,
+    hand_position,
+    moment_arms,
+    remove_ball,
+    sensor_samples,
+    sensor_slices,
+    state_samples,
 )
 
 FS = 10
@@ -128,7 +146,7 @@ def test_sensors_in_order_and_values(scene, rng):
     sd = data.sensordata
     ball = model.joint("ball")
     np.testing.assert_array_equal(sd[sl["shoulder_vel"]], data.qvel[0:1])
-    np.testing.assert_allclose(sd[sl["ball_vel"]], data.qvel[ball.dofadr[0]:ball.dofadr[0] + 3], atol=1e-12)
+    np.testing.assert_allclose(sd[sl["ball_vel"]], data.qvel[ball.dofadr[0] : ball.dofadr[0] + 3], atol=1e-12)
     np.testing.assert_allclose(sd[sl["ball_pos"]], BALL_START, atol=1e-12)
     np.testing.assert_allclose(sd[sl["hand_pos"]], data.site("hand").xpos, atol=1e-12)
 
@@ -173,7 +191,7 @@ def test_rollout_samples_match_stepping_and_each_other(rng):
 
 
 def _free_fall_error(model, data, bv):
-    return float(np.abs(data.qvel[bv:bv + 3] - data.time * model.opt.gravity).max())
+    return float(np.abs(data.qvel[bv : bv + 3] - data.time * model.opt.gravity).max())
 
 
 def test_still_arm_leaves_the_ball_in_free_fall():

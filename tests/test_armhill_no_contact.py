@@ -22,10 +22,12 @@ def test_can_collide_follows_mujoco_filter():
     assert not can_collide(mujoco.MjModel.from_xml_string(xml.format(a=1, b=0, c=1, d=0)))
     assert not can_collide(mujoco.MjModel.from_xml_string(xml.format(a=2, b=1, c=2, d=1)))
     pair = xml.format(a=0, b=0, c=0, d=0).replace(
-        "</worldbody>", "</worldbody><contact><pair geom1='a' geom2='b'/></contact>")
+        "</worldbody>", "</worldbody><contact><pair geom1='a' geom2='b'/></contact>"
+    )
     pair = pair.replace('<geom size="0.1"', '<geom name="a" size="0.1"', 1)
-    pair = pair.replace('<body pos="1 0 0"><freejoint/><geom size="0.1"',
-                        '<body pos="1 0 0"><freejoint/><geom name="b" size="0.1"')
+    pair = pair.replace(
+        '<body pos="1 0 0"><freejoint/><geom size="0.1"', '<body pos="1 0 0"><freejoint/><geom name="b" size="0.1"'
+    )
     assert can_collide(mujoco.MjModel.from_xml_string(pair))
 
 
@@ -41,7 +43,9 @@ def test_trajectories_equal_those_with_collision_detection(morphology):
     off = make_env(task="ArmHillSmoothReach", morphology=morphology).unwrapped
     on = make_env(task="ArmHillSmoothReach", morphology=morphology).unwrapped
     on.model.opt.disableflags &= ~CONTACT
-    u = np.random.default_rng(2).uniform(off.action_space.low, off.action_space.high, (3, 40, off.action_space.shape[0]))
+    u = np.random.default_rng(2).uniform(
+        off.action_space.low, off.action_space.high, (3, 40, off.action_space.shape[0])
+    )
     if morphology == "muscle":
         a, b = HillBatch(off).simulate(u), HillBatch(on).simulate(u)
         for key in ("qpos", "qvel", "sensordata"):

@@ -27,8 +27,7 @@ def _passive_joint_torque(env):
     a = hill_np.activation(gamma, l_ce, morph.params, morph.act_params)
     force = hill_np.F_SEE(l_mtc, l_ce, morph.params)  # = a F_isom F_max + F_PEE at rest
     J = np.zeros((env.model.ntendon, env.model.nv))
-    mujoco.mju_sparse2dense(J, env.data.ten_J, env.model.ten_J_rownnz, env.model.ten_J_rowadr,
-                            env.model.ten_J_colind)
+    mujoco.mju_sparse2dense(J, env.data.ten_J, env.model.ten_J_rownnz, env.model.ten_J_rowadr, env.model.ten_J_colind)
     return -J[morph._tid][:, :2].T @ force, hill_np.F_PEE(l_ce, morph.params), a
 
 
@@ -90,8 +89,7 @@ def test_fibres_stay_physiological_over_the_reach():
             for qe in np.linspace(0.0, np.pi / 2, 7):
                 d.qpos[:2] = qs, qe
                 mujoco.mj_fwdPosition(env.model, d)
-                l_ce = equilibrium_state(d.ten_length[morph._tid], np.full(6, gamma), morph.params,
-                                         morph.act_params)[1]
+                l_ce = equilibrium_state(d.ten_length[morph._tid], np.full(6, gamma), morph.params, morph.act_params)[1]
                 fibre = l_ce / morph.params.l_opt
                 assert np.all((fibre > 0.5) & (fibre < 1.5)), (qs, qe, gamma, fibre)
 

@@ -43,6 +43,7 @@ def _initial_state(env):
 
 # --- smooth point-reaching ---------------------------------------------------------------------
 
+
 def test_smooth_reach_cost_by_hand():
     q = np.array([[0.1, 0.2], [0.3, 0.5], [0.6, 0.9]])
     dq = np.array([[1.0, 2.0], [3.0, 1.0], [2.0, 0.5]])
@@ -114,9 +115,11 @@ def test_smooth_reach_rollout_gives_the_env_cost():
 
 def _min_jerk_torque(model, c):
     """Inverse-dynamics torque of a minimum-jerk 0 -> 90/90 deg movement in 0.9 s, held over c s."""
+
     def s(t):
         x = min(max(t / 0.9, 0.0), 1.0)
         return 10 * x**3 - 15 * x**4 + 6 * x**5
+
     data, h = mujoco.MjData(model), 1e-4
     n = int(round(c / DT))
     out = []
@@ -148,6 +151,7 @@ def test_default_jerk_weight_keeps_reaching_worth_it_and_the_literal_does_not():
 
 
 # --- ball serve ----------------------------------------------------------------------------------
+
 
 def _free_fall(t):
     return t[:, None] * G
@@ -203,9 +207,13 @@ def test_ball_hit_env_costs_sum_to_the_trajectory_cost(kwargs):
         obs0, obs, rewards, infos = _record(env, actions, seed=2)
         layout = dict(env.obs_layout)
         t = DT * np.arange(1, 71)
-        cost, terms = task.trajectory_cost(obs[:, layout["ball_velocity"]], t, model=env.model,
-                                           hand_pos=obs[:, layout["hand_position"]],
-                                           ball_pos=obs[:, layout["ball_position"]])
+        cost, terms = task.trajectory_cost(
+            obs[:, layout["ball_velocity"]],
+            t,
+            model=env.model,
+            hand_pos=obs[:, layout["hand_position"]],
+            ball_pos=obs[:, layout["ball_position"]],
+        )
         assert -rewards.sum() == pytest.approx(cost, rel=1e-12, abs=1e-12)
         for name in ("hit_speed", "miss_distance"):
             assert sum(i["cost_terms"][name] for i in infos) == pytest.approx(terms[name], abs=1e-12)
@@ -246,13 +254,16 @@ def test_ball_hit_info_and_observation():
     assert info["ball_speed_down"] == pytest.approx(9.81 * DT)
 
 
-@pytest.mark.parametrize("cls, kwargs, word", [
-    (SmoothReach, {"s_theta": 0.0}, "s_theta"),
-    (SmoothReach, {"w_jerk": -1.0}, "w_jerk"),
-    (BallHit, {"hit_tol": 0.0}, "hit_tol"),
-    (BallHit, {"window": -0.1}, "window"),
-    (BallHit, {"ball_start": (0, 0)}, "ball_start"),
-])
+@pytest.mark.parametrize(
+    "cls, kwargs, word",
+    [
+        (SmoothReach, {"s_theta": 0.0}, "s_theta"),
+        (SmoothReach, {"w_jerk": -1.0}, "w_jerk"),
+        (BallHit, {"hit_tol": 0.0}, "hit_tol"),
+        (BallHit, {"window": -0.1}, "window"),
+        (BallHit, {"ball_start": (0, 0)}, "ball_start"),
+    ],
+)
 def test_bad_task_parameters_are_named(cls, kwargs, word):
     with pytest.raises(ValueError, match=word):
         cls(**kwargs)

@@ -80,12 +80,25 @@ def test_perturbation_preset_has_table_4s_rates():
     m = agent_preset("BipedHop", "muscle", "perturbation")
     t = agent_preset("BipedHop", "torque", "perturbation")
     assert (m["steps_between_batches"], m["batch_iterations"], m["batch_size"]) == (1000, 30, 256)
-    assert (m["lr_actor"], m["lr_critic"], m["lr_dual"], m["clip_actor"], m["clip_critic"]) == (9e-4, 3e-3, 1e-2, 1e-5, 3e-7)
-    assert (t["lr_actor"], t["lr_critic"], t["lr_dual"], t["clip_actor"], t["clip_critic"]) == (1e-3, 7e-4, 2e-2, 2e-5, 1e-6)
+    assert (m["lr_actor"], m["lr_critic"], m["lr_dual"], m["clip_actor"], m["clip_critic"]) == (
+        9e-4,
+        3e-3,
+        1e-2,
+        1e-5,
+        3e-7,
+    )
+    assert (t["lr_actor"], t["lr_critic"], t["lr_dual"], t["clip_actor"], t["clip_critic"]) == (
+        1e-3,
+        7e-4,
+        2e-2,
+        2e-5,
+        1e-6,
+    )
 
 
-@pytest.mark.parametrize("joint, step, rise", [("lumbar", 0.3, 0.19), ("hip_r", 0.3, 0.15), ("knee_r", -0.3, 0.14),
-                                               ("ankle_r", 0.3, 0.12)])
+@pytest.mark.parametrize(
+    "joint, step, rise", [("lumbar", 0.3, 0.19), ("hip_r", 0.3, 0.15), ("knee_r", -0.3, 0.14), ("ankle_r", 0.3, 0.12)]
+)
 def test_pd_gains_track_a_step_as_documented(joint, step, rise):
     r = step_response(joint, step)
     assert r["rise_90_s"] <= rise + 1e-9

@@ -7,8 +7,16 @@ import pytest
 
 from myomorph.models import biped
 from myomorph.models.biped import (
-    FRAME_SKIP, JOINTS, RANGES, ROOT_JOINTS, SEGMENT_MASSES, STANDING_COM_HEIGHT, STANDING_HEAD_TOP,
-    STANDING_PELVIS_HEIGHT, TOTAL_MASS, knee_translation,
+    FRAME_SKIP,
+    JOINTS,
+    RANGES,
+    ROOT_JOINTS,
+    SEGMENT_MASSES,
+    STANDING_COM_HEIGHT,
+    STANDING_HEAD_TOP,
+    STANDING_PELVIS_HEIGHT,
+    TOTAL_MASS,
+    knee_translation,
 )
 from myomorph.tasks.hopping import satisfy_joint_equalities
 
@@ -16,14 +24,27 @@ from myomorph.tasks.hopping import satisfy_joint_equalities
 T1 = (-0.00363925, -0.00626677, 0.00280689, 0.00134038, -0.000677624)
 T2 = (-0.395713, 0.00341345, -0.00558653, 0.000669664, 0.000567409)
 # OpenSim gait10dof18musc knee_r SimmSpline knots within the knee range (x: knee angle)
-SPLINE_T1 = {-2.0944: -0.0032, -1.74533: 0.00179, -1.39626: 0.00411, -1.0472: 0.0041,
-             -0.698132: 0.00212, -0.349066: -0.001, -0.174533: -0.0031}
-SPLINE_T2 = {-2.0944: -0.4226, -1.22173: -0.4082, -0.523599: -0.399, -0.349066: -0.3976,
-             -0.174533: -0.3966, 0.159149: -0.395264}
+SPLINE_T1 = {
+    -2.0944: -0.0032,
+    -1.74533: 0.00179,
+    -1.39626: 0.00411,
+    -1.0472: 0.0041,
+    -0.698132: 0.00212,
+    -0.349066: -0.001,
+    -0.174533: -0.0031,
+}
+SPLINE_T2 = {
+    -2.0944: -0.4226,
+    -1.22173: -0.4082,
+    -0.523599: -0.399,
+    -0.349066: -0.3976,
+    -0.174533: -0.3966,
+    0.159149: -0.395264,
+}
 
 
 def poly(c, q):
-    return sum(a * q ** k for k, a in enumerate(c))
+    return sum(a * q**k for k, a in enumerate(c))
 
 
 @pytest.fixture(scope="module")
@@ -79,9 +100,15 @@ def test_standing_heights_at_qpos0(model):
     knee = STANDING_PELVIS_HEIGHT - 0.0661 + T2[0]
     ankle = knee - 0.43
     calcn = ankle - 0.04195
-    heights = {"pelvis": STANDING_PELVIS_HEIGHT, "femur": STANDING_PELVIS_HEIGHT - 0.0661 - 0.17,
-               "tibia": knee - 0.1867, "talus": ankle, "calcn": calcn + 0.03,
-               "toes": calcn - 0.002 + 0.006, "torso": STANDING_PELVIS_HEIGHT + 0.0815 + 0.32}
+    heights = {
+        "pelvis": STANDING_PELVIS_HEIGHT,
+        "femur": STANDING_PELVIS_HEIGHT - 0.0661 - 0.17,
+        "tibia": knee - 0.1867,
+        "talus": ankle,
+        "calcn": calcn + 0.03,
+        "toes": calcn - 0.002 + 0.006,
+        "torso": STANDING_PELVIS_HEIGHT + 0.0815 + 0.32,
+    }
     by_hand = sum(SEGMENT_MASSES[k] * h * (1 if k in ("pelvis", "torso") else 2) for k, h in heights.items())
     assert com[2] == pytest.approx(by_hand / TOTAL_MASS, abs=1e-9)
     head_top = data.site_xpos[model.site("skull").id, 2] + model.geom("head").size[0]
@@ -175,9 +202,10 @@ def test_knee_constraint_holds_under_the_body_weight(model):
 
 
 def _divergence_warnings(data):
-    return sum(int(data.warning[w].number) for w in (mujoco.mjtWarning.mjWARN_BADQACC,
-                                                     mujoco.mjtWarning.mjWARN_BADQVEL,
-                                                     mujoco.mjtWarning.mjWARN_BADQPOS))
+    return sum(
+        int(data.warning[w].number)
+        for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
+    )
 
 
 def test_passive_biped_settles_for_2s_without_divergence(model):

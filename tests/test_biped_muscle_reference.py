@@ -77,5 +77,5 @@ def test_registered_muscle_biped_equals_the_reference(rng):
         mujoco.mj_forward(model, data)
         for i, joint in enumerate(env.body.joints):
             j = model.joint(joint)
-            out = ref.pair(data.qpos[j.qposadr[0]], data.qvel[j.dofadr[0]], act[2 * i: 2 * i + 2])
+            out = ref.pair(data.qpos[j.qposadr[0]], data.qvel[j.dofadr[0]], act[2 * i : 2 * i + 2])
             assert data.qfrc_actuator[j.dofadr[0]] == pytest.approx(out["torque"], abs=1e-9)

@@ -19,8 +19,8 @@ def test_iqm_and_stratified_bootstrap_agree_with_rliable():
     ours = iqm(scores.ravel())
     assert ours == pytest.approx(metrics.aggregate_iqm(scores), rel=1e-12)
     point, interval = library.get_interval_estimates(
-        {"x": scores}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=20000,
-        random_state=np.random.RandomState(0))
+        {"x": scores}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=20000, random_state=np.random.RandomState(0)
+    )
     assert point["x"][0] == pytest.approx(ours, rel=1e-12)
     lo, hi = stratified_bootstrap_ci([scores[:, j] for j in range(3)], reps=20000)
     width = interval["x"][1, 0] - interval["x"][0, 0]
@@ -75,12 +75,16 @@ def _fake_sweep(root, name, runs):
     for i, (cell, seed, result) in enumerate(runs):
         rid = f"r{i}"
         (sweep / rid).mkdir()
-        (sweep / rid / "config.json").write_text(json.dumps({"run_id": rid, "cell": cell, "seed": seed,
-                                                             "config": cell, "learner": "x", "spec": name}))
+        (sweep / rid / "config.json").write_text(
+            json.dumps({"run_id": rid, "cell": cell, "seed": seed, "config": cell, "learner": "x", "spec": name})
+        )
         (sweep / rid / "result.json").write_text(json.dumps(result))
         entries.append({"run_id": rid, "cell": cell, "seed": seed, "status": "done", "error": None})
-    (sweep / "sweep.json").write_text(json.dumps({"name": name, "spec": name, "learner": "x", "axes": list(runs[0][0]),
-                                                  "runs": entries, "report": {}}))
+    (sweep / "sweep.json").write_text(
+        json.dumps(
+            {"name": name, "spec": name, "learner": "x", "axes": list(runs[0][0]), "runs": entries, "report": {}}
+        )
+    )
     return sweep
 
 
@@ -91,14 +95,21 @@ def test_evaluate_spread_claim_on_a_sweep(tmp_path):
             runs.append(({"morphology": "muscle", "c": c}, seed, {"best_cost": 10.0 + 0.1 * c + 0.01 * seed}))
             runs.append(({"morphology": "torque", "c": c}, seed, {"best_cost": 10.0 + 20.0 * c + 0.01 * seed}))
     sweep = _fake_sweep(tmp_path, "study", runs)
-    claim = Claim("muscle varies less across c", "study", "spread_less", {"morphology": "muscle"},
-                  ({"morphology": "torque"},), across="c")
+    claim = Claim(
+        "muscle varies less across c",
+        "study",
+        "spread_less",
+        {"morphology": "muscle"},
+        ({"morphology": "torque"},),
+        across="c",
+    )
     res = evaluate(claim, sweep, "quick")
     assert res.verdict == "reproduced"
     muscle = res.groups[0]
     assert muscle.n == 4 and muscle.iqm == pytest.approx(0.5 * 0.1 * 0.25, rel=1e-9)  # std of 2 values
-    less = Claim("muscle lower", "study", "less", {"morphology": "muscle"}, ({"morphology": "torque"},),
-                 where={"c": 0.3})
+    less = Claim(
+        "muscle lower", "study", "less", {"morphology": "muscle"}, ({"morphology": "torque"},), where={"c": 0.3}
+    )
     assert evaluate(less, sweep, "quick").verdict == "reproduced"
     assert evaluate(less, tmp_path / "missing", "quick").verdict == "not run"
     rl = Claim("rl", "study", "less", {"morphology": "muscle"}, ({"morphology": "torque"},), rl=True)

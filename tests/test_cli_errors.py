@@ -22,8 +22,21 @@ def _train_args(tmp_path, *extra, out=None, env="Pendulum-v1"):
     config = tmp_path / "tiny.toml"
     if not config.exists():
         config.write_text(TINY_TOML)
-    return ["train", env, "--config", str(config), "--steps", "100", "--epoch-steps", "100",
-            "--test-episodes", "0", "--out", str(out or tmp_path / "run"), *extra]
+    return [
+        "train",
+        env,
+        "--config",
+        str(config),
+        "--steps",
+        "100",
+        "--epoch-steps",
+        "100",
+        "--test-episodes",
+        "0",
+        "--out",
+        str(out or tmp_path / "run"),
+        *extra,
+    ]
 
 
 def _one_line_exit_2(capsys, argv, *words):
@@ -37,8 +50,9 @@ def _one_line_exit_2(capsys, argv, *words):
 
 
 def test_unknown_env_id(tmp_path, capsys):
-    _one_line_exit_2(capsys, _train_args(tmp_path, env="myomorph/ArmReachPrecize-muscle-v0"),
-                     "ArmReachPrecize", "myomorph envs")
+    _one_line_exit_2(
+        capsys, _train_args(tmp_path, env="myomorph/ArmReachPrecize-muscle-v0"), "ArmReachPrecize", "myomorph envs"
+    )
     assert not (tmp_path / "run").exists()
 
 
@@ -63,8 +77,7 @@ def test_out_at_a_file_or_under_one(tmp_path, capsys):
 
 
 def test_negative_workers(tmp_path, capsys):
-    _one_line_exit_2(capsys, ["run", "toy", "--quick", "--workers", "-3", "--out",
-                              str(tmp_path)], "--workers", "-3")
+    _one_line_exit_2(capsys, ["run", "toy", "--quick", "--workers", "-3", "--out", str(tmp_path)], "--workers", "-3")
 
 
 def test_train_locks_its_directory(tmp_path, capsys):
@@ -78,8 +91,15 @@ def test_train_locks_its_directory(tmp_path, capsys):
         from myomorph.rl import MPOConfig, train
 
         with pytest.raises(RunLocked, match="being computed"):
-            train("Pendulum-v1", MPOConfig(parallel=1, sequential=1), steps=100, out_dir=out,
-                  epoch_steps=100, test_episodes=0, verbose=False)
+            train(
+                "Pendulum-v1",
+                MPOConfig(parallel=1, sequential=1),
+                steps=100,
+                out_dir=out,
+                epoch_steps=100,
+                test_episodes=0,
+                verbose=False,
+            )
         assert main(_train_args(tmp_path, out=out)) == 2
         assert "being computed" in capsys.readouterr().err
     finally:
@@ -94,8 +114,7 @@ def test_out_in_an_unwritable_place(tmp_path, capsys):
 
     parent = tmp_path / "readonly"
     parent.mkdir()
-    if shutil.which("chattr") is None or subprocess.run(
-            ["chattr", "+i", str(parent)], capture_output=True).returncode:
+    if shutil.which("chattr") is None or subprocess.run(["chattr", "+i", str(parent)], capture_output=True).returncode:
         pytest.skip("chattr +i is not available here")
     try:
         _one_line_exit_2(capsys, _train_args(tmp_path, out=parent / "run"), "--out")

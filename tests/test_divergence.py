@@ -39,12 +39,20 @@ def test_bounds_follow_the_joint_ranges():
     assert bounds.bad(qpos, qvel)
     batch = np.zeros((3, 4, env.model.nq))
     batch[1, 2, 0] = 1e9
-    assert bounds.bad(batch, np.zeros((3, 4, env.model.nv))).tolist() == [[False] * 4, [False, False, True, False], [False] * 4]
+    assert bounds.bad(batch, np.zeros((3, 4, env.model.nv))).tolist() == [
+        [False] * 4,
+        [False, False, True, False],
+        [False] * 4,
+    ]
 
 
 def test_native_batch_flags_what_the_env_flags():
-    args = {"task": "ArmHillSmoothReach", "morphology": "torque", "morphology_kwargs": {"tau_max": 1e6},
-            "task_kwargs": {"qvel_noise": 0.0}}
+    args = {
+        "task": "ArmHillSmoothReach",
+        "morphology": "torque",
+        "morphology_kwargs": {"tau_max": 1e6},
+        "task_kwargs": {"qvel_noise": 0.0},
+    }
     controls = np.zeros((2, 5, 2))
     controls[0] = 1.0
     traj = make_simulator(args, seed=0, workers=1).simulate(controls)

@@ -11,9 +11,11 @@ import myomorph
 from myomorph.envs.actuator_info import ActuatorInfo
 
 # one env per morphology and body (the task does not change info["actuator"])
-IDS = sorted({i for i in myomorph.list_envs() if i.startswith("myomorph/ArmReachPrecise-")}
-             | {i for i in myomorph.list_envs() if "Hill" in i and "muscle" in i}
-             | {i for i in myomorph.list_envs() if "Hill" in i and "torque" in i})
+IDS = sorted(
+    {i for i in myomorph.list_envs() if i.startswith("myomorph/ArmReachPrecise-")}
+    | {i for i in myomorph.list_envs() if "Hill" in i and "muscle" in i}
+    | {i for i in myomorph.list_envs() if "Hill" in i and "torque" in i}
+)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -21,16 +23,15 @@ def test_lazy_actuator_info_equals_eager_values_of_its_step(env_id):
     lazy_env, eager_env = gym.make(env_id), gym.make(env_id)
     lazy_env.reset(seed=3)
     eager_env.reset(seed=3)
-    actions = np.random.default_rng(0).uniform(lazy_env.action_space.low,
-                                               lazy_env.action_space.high,
-                                               (4, *lazy_env.action_space.shape))
+    actions = np.random.default_rng(0).uniform(
+        lazy_env.action_space.low, lazy_env.action_space.high, (4, *lazy_env.action_space.shape)
+    )
     kept, expected = [], []
     for a in actions:
         kept.append(lazy_env.step(a)[4]["actuator"])  # read only after the later steps
         obs, *_ = eager_env.step(a)
         env = eager_env.unwrapped
-        expected.append(env.morphology.actuator_info(env.model, env.data,
-                                                     obs[env._morph_slice]))
+        expected.append(env.morphology.actuator_info(env.model, env.data, obs[env._morph_slice]))
     for got, want in zip(kept, expected):
         assert isinstance(got, Mapping)
         assert list(got) == list(want) and len(got) == len(want)
@@ -66,8 +67,7 @@ def test_joint_motors_keep_a_plain_dict(morphology):
 
 
 def test_reference_muscle_keeps_eager_info():
-    env = gym.make("myomorph/ArmReachPrecise-muscle-v0",
-                   morphology_kwargs={"implementation": "reference"})
+    env = gym.make("myomorph/ArmReachPrecise-muscle-v0", morphology_kwargs={"implementation": "reference"})
     env.reset(seed=0)
     info = env.step(env.action_space.sample())[4]["actuator"]
     assert type(info) is dict  # its joint_torque is not the generic one

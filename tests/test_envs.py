@@ -190,17 +190,20 @@ def test_actions_are_clipped_to_bounds():
     np.testing.assert_array_equal(env.data.ctrl, [1.0, 0.0, 0.5, 1.0])
 
 
-@pytest.mark.parametrize("call, word", [
-    (lambda: myomorph.make("myomorph/ArmReachNowhere-torque-v0"), "unknown env id"),
-    (lambda: make_env("Juggling", "torque"), "unknown task"),
-    (lambda: make_env("ArmReachPrecise", "hydraulic"), "no morphology"),
-    (lambda: make_env("ArmReachPrecise", "torque", timestep=0.0), "timestep"),
-    (lambda: make_env("ArmReachPrecise", "torque", timestep=-0.001), "timestep"),
-    (lambda: make_env("ArmReachPrecise", "torque", frame_skip=0), "frame_skip"),
-    (lambda: make_env("ArmReachPrecise", "torque", morphology_kwargs={"tau_max": -30}), "tau_max"),
-    (lambda: make_env("ArmReachPrecise", "torque", task_kwargs={"variant": "slow"}), "variant"),
-    (lambda: make_env("ArmReachPrecise", "torque", task_kwargs={"nonsense": 1}), "nonsense"),
-])
+@pytest.mark.parametrize(
+    "call, word",
+    [
+        (lambda: myomorph.make("myomorph/ArmReachNowhere-torque-v0"), "unknown env id"),
+        (lambda: make_env("Juggling", "torque"), "unknown task"),
+        (lambda: make_env("ArmReachPrecise", "hydraulic"), "no morphology"),
+        (lambda: make_env("ArmReachPrecise", "torque", timestep=0.0), "timestep"),
+        (lambda: make_env("ArmReachPrecise", "torque", timestep=-0.001), "timestep"),
+        (lambda: make_env("ArmReachPrecise", "torque", frame_skip=0), "frame_skip"),
+        (lambda: make_env("ArmReachPrecise", "torque", morphology_kwargs={"tau_max": -30}), "tau_max"),
+        (lambda: make_env("ArmReachPrecise", "torque", task_kwargs={"variant": "slow"}), "variant"),
+        (lambda: make_env("ArmReachPrecise", "torque", task_kwargs={"nonsense": 1}), "nonsense"),
+    ],
+)
 def test_bad_configuration_is_named(call, word):
     with pytest.raises(ValueError, match=word):
         call()

@@ -54,8 +54,9 @@ def test_process_pool_equals_serial(spec, serial, tmp_path):
 def ray_cluster():
     ray = pytest.importorskip("ray")
     pythonpath = SRC + os.pathsep + os.environ.get("PYTHONPATH", "")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             runtime_env={"env_vars": {"PYTHONPATH": pythonpath}})
+    ray.init(
+        num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": pythonpath}}
+    )
     yield ray
     ray.shutdown()
 

@@ -20,10 +20,17 @@ def test_add_cli_installs_run_and_report():
     parser = argparse.ArgumentParser(prog="myomorph")
     sub = parser.add_subparsers(dest="command", required=True)
     add_cli(sub)
-    args = parser.parse_args(["run", "toy", "--quick", "--backend", "ray", "--address", "auto",
-                              "--workers", "3", "--out", "somewhere"])
-    assert (args.spec, args.quick, args.backend, args.address, args.workers, args.out) == \
-        ("toy", True, "ray", "auto", 3, "somewhere")
+    args = parser.parse_args(
+        ["run", "toy", "--quick", "--backend", "ray", "--address", "auto", "--workers", "3", "--out", "somewhere"]
+    )
+    assert (args.spec, args.quick, args.backend, args.address, args.workers, args.out) == (
+        "toy",
+        True,
+        "ray",
+        "auto",
+        3,
+        "somewhere",
+    )
     assert callable(args.func) and not args.skip_failed
     args = parser.parse_args(["run", "toy"])
     assert (args.backend, args.out, args.workers, args.address) == ("process", "runs", None, None)

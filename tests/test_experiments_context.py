@@ -34,8 +34,7 @@ def test_metrics_header_is_fixed_by_the_first_row(tmp_path):
     with pytest.raises(TypeError, match="unsupported value"):
         run.log_metrics({"step": 3, "cost": [1, 2]})
     got = rows(tmp_path / "metrics.csv")
-    assert got == [{"step": "1", "cost": "0.1", "tag": "a"},
-                   {"step": "2", "cost": "0.5", "tag": ""}]
+    assert got == [{"step": "1", "cost": "0.1", "tag": "a"}, {"step": "2", "cost": "0.5", "tag": ""}]
     third = 1 / 3
     run.log_metrics({"step": 3, "cost": third})
     assert float(rows(tmp_path / "metrics.csv")[-1]["cost"]) == third  # full precision

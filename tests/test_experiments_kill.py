@@ -31,10 +31,17 @@ function = ["sphere", "rosenbrock"]
 
 def start_sweep(spec, out, *extra):
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    cmd = [sys.executable, "-m", "myomorph.experiments", "run", str(spec), "--out", str(out),
-           *(extra or ("--workers", "2"))]
-    return subprocess.Popen(cmd, env=env, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cmd = [
+        sys.executable,
+        "-m",
+        "myomorph.experiments",
+        "run",
+        str(spec),
+        "--out",
+        str(out),
+        *(extra or ("--workers", "2")),
+    ]
+    return subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def children(pid):
@@ -92,8 +99,9 @@ def test_sigkill_at_random_moments_then_resume(tmp_path):
         while any(alive(w) for w in workers) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert not any(alive(w) for w in workers), "orphaned workers kept running"
-        interrupted_runs |= {p.parent.name for p in sweep_dir.glob("*/checkpoint.pkl")
-                             if not (p.parent / "result.json").exists()}
+        interrupted_runs |= {
+            p.parent.name for p in sweep_dir.glob("*/checkpoint.pkl") if not (p.parent / "result.json").exists()
+        }
     assert interrupted_runs, "no kill landed while a run was in progress"
 
     final = run_spec(spec, tmp_path / "killed", workers=2, log=None)

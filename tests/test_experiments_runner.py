@@ -41,8 +41,7 @@ def test_serial_sweep_writes_run_directories(tmp_path):
     assert res.ok and res.counts["done"] == 4 and res.dir == tmp_path / "out" / "t"
     run = res.runs[0]
     files = {p.name for p in run.dir.iterdir()}
-    assert {"config.json", "versions.json", "metrics.csv", "checkpoint.pkl", "result.json",
-            "events.jsonl"} <= files
+    assert {"config.json", "versions.json", "metrics.csv", "checkpoint.pkl", "result.json", "events.jsonl"} <= files
     config = json.loads((run.dir / "config.json").read_text())
     assert config["seed"] == run.seed and config["config"]["generations"] == 6
     assert config["cell"] == run.cell and config["learner"] == "toy-cmaes"
@@ -74,8 +73,7 @@ def test_same_seed_same_numbers_different_seed_different(tmp_path):
     assert results(a.dir) == results(b.dir) and len(results(a.dir)) == 4
     by_cell = {}
     for run in a.runs:
-        by_cell.setdefault(run.cell["function"], []).append(
-            json.loads((run.dir / "result.json").read_text()))
+        by_cell.setdefault(run.cell["function"], []).append(json.loads((run.dir / "result.json").read_text()))
     for seed1, seed2 in by_cell.values():
         assert seed1["best_cost"] != seed2["best_cost"]
         assert seed1["best_x"] != seed2["best_x"]
@@ -108,8 +106,9 @@ def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     assert (bad[0].dir / "error.prev.json").exists()
 
 
-CRASHING = SPEC.replace('function = ["sphere", "rosenbrock"]', "crash_at = [-1, 2]") \
-    .replace("dim = 3", "dim = 3\nsleep = 0.03")
+CRASHING = SPEC.replace('function = ["sphere", "rosenbrock"]', "crash_at = [-1, 2]").replace(
+    "dim = 3", "dim = 3\nsleep = 0.03"
+)
 
 
 def test_a_crashing_worker_is_recorded_and_the_sweep_goes_on(tmp_path):

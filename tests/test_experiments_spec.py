@@ -2,8 +2,16 @@
 
 import pytest
 
-from myomorph.experiments import (LEARNERS, LearnerError, SpecError, available_specs,
-                                  get_learner, load_spec, parse_spec, register_learner)
+from myomorph.experiments import (
+    LEARNERS,
+    LearnerError,
+    SpecError,
+    available_specs,
+    get_learner,
+    load_spec,
+    parse_spec,
+    register_learner,
+)
 from myomorph.experiments.learners import learner
 from myomorph.experiments.spec import run_id
 
@@ -70,24 +78,27 @@ def test_int_given_for_float_is_normalised():
     assert runs[0].run_id == same[0].run_id
 
 
-@pytest.mark.parametrize("text, needle", [
-    (GOOD.replace('seeds = [1, 2, 3]', 'seed = [1]'), "top level: unknown key 'seed'"),
-    (GOOD.replace('name = "demo"\n', ''), "missing required key 'name'"),
-    (GOOD.replace('name = "demo"', 'name = "a b"'), "name"),
-    (GOOD.replace('seeds = [1, 2, 3]', 'seeds = [1, "2"]'), "seeds[1]: expected an integer"),
-    (GOOD.replace('seeds = [1, 2, 3]', 'seeds = []'), "seeds: expected a non-empty array"),
-    (GOOD.replace('seeds = [1, 2, 3]', 'seeds = [1, 1]'), "repeated seeds"),
-    (GOOD.replace('seeds = [1, 2, 3]', 'seeds = [1, -2]'), "seeds[1]: seeds must be >= 0"),
-    (GOOD.replace('sigma0 = [0.1, 0.5]', 'sigma0 = 0.1'), "[grid].sigma0: expected a non-empty"),
-    (GOOD.replace('sigma0 = [0.1, 0.5]', 'sigma0 = [0.1, 0.1]'), "[grid].sigma0: repeated"),
-    (GOOD.replace('dim = 3', 'dim = 3\nfunction = "sphere"'), "[grid].function: also set"),
-    (GOOD.replace('[report]', '[report]\ncolour = "red"'), "[report].colour: unknown key"),
-    (GOOD.replace('lines = "function"', 'lines = "morphology"'), "[report].lines"),
-    (GOOD.replace('panels = ["sigma0"]', 'panels = "sigma0"'), "[report].panels: expected"),
-    (GOOD.replace('[base]', 'base = 3\n[base2]'), "unknown key 'base2'"),
-    (GOOD.replace('dim = 3', 'dim = 3\nwhen = 1979-05-27'), "[base].when: dates"),
-    ("name = [", "invalid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        (GOOD.replace("seeds = [1, 2, 3]", "seed = [1]"), "top level: unknown key 'seed'"),
+        (GOOD.replace('name = "demo"\n', ""), "missing required key 'name'"),
+        (GOOD.replace('name = "demo"', 'name = "a b"'), "name"),
+        (GOOD.replace("seeds = [1, 2, 3]", 'seeds = [1, "2"]'), "seeds[1]: expected an integer"),
+        (GOOD.replace("seeds = [1, 2, 3]", "seeds = []"), "seeds: expected a non-empty array"),
+        (GOOD.replace("seeds = [1, 2, 3]", "seeds = [1, 1]"), "repeated seeds"),
+        (GOOD.replace("seeds = [1, 2, 3]", "seeds = [1, -2]"), "seeds[1]: seeds must be >= 0"),
+        (GOOD.replace("sigma0 = [0.1, 0.5]", "sigma0 = 0.1"), "[grid].sigma0: expected a non-empty"),
+        (GOOD.replace("sigma0 = [0.1, 0.5]", "sigma0 = [0.1, 0.1]"), "[grid].sigma0: repeated"),
+        (GOOD.replace("dim = 3", 'dim = 3\nfunction = "sphere"'), "[grid].function: also set"),
+        (GOOD.replace("[report]", '[report]\ncolour = "red"'), "[report].colour: unknown key"),
+        (GOOD.replace('lines = "function"', 'lines = "morphology"'), "[report].lines"),
+        (GOOD.replace('panels = ["sigma0"]', 'panels = "sigma0"'), "[report].panels: expected"),
+        (GOOD.replace("[base]", "base = 3\n[base2]"), "unknown key 'base2'"),
+        (GOOD.replace("dim = 3", "dim = 3\nwhen = 1979-05-27"), "[base].when: dates"),
+        ("name = [", "invalid TOML"),
+    ],
+)
 def test_structural_errors_name_the_key(text, needle):
     with pytest.raises(SpecError) as info:
         parse_spec(text, "bad.toml")
@@ -95,16 +106,18 @@ def test_structural_errors_name_the_key(text, needle):
     assert str(info.value).startswith("bad.toml")
 
 
-@pytest.mark.parametrize("text, needle", [
-    (GOOD.replace("dim = 3", "dimm = 3"), "[base].dimm: unknown key 'dimm' for learner"),
-    (GOOD.replace("dim = 3", 'dim = "three"'), "[base].dim: expected integer like 4, got string"),
-    (GOOD.replace("dim = 3", "dim = 3.5"), "[base].dim: expected integer"),
-    (GOOD.replace('sigma0 = [0.1, 0.5]', 'sigma0 = [0.1, "x"]'),
-     "[grid].sigma0[1]: expected float"),
-    (GOOD.replace("generations = 2", "generatons = 2"), "[quick].generatons: unknown key"),
-    (GOOD.replace("sigma0 = [0.2]", 'sigma0 = ["a"]'), "[quick].sigma0[0]: expected float"),
-    (GOOD.replace('[grid]', '[grid]\nsleepy = [1]'), "[grid].sleepy: unknown key"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        (GOOD.replace("dim = 3", "dimm = 3"), "[base].dimm: unknown key 'dimm' for learner"),
+        (GOOD.replace("dim = 3", 'dim = "three"'), "[base].dim: expected integer like 4, got string"),
+        (GOOD.replace("dim = 3", "dim = 3.5"), "[base].dim: expected integer"),
+        (GOOD.replace("sigma0 = [0.1, 0.5]", 'sigma0 = [0.1, "x"]'), "[grid].sigma0[1]: expected float"),
+        (GOOD.replace("generations = 2", "generatons = 2"), "[quick].generatons: unknown key"),
+        (GOOD.replace("sigma0 = [0.2]", 'sigma0 = ["a"]'), "[quick].sigma0[0]: expected float"),
+        (GOOD.replace("[grid]", "[grid]\nsleepy = [1]"), "[grid].sleepy: unknown key"),
+    ],
+)
 def test_config_errors_against_learner_defaults(text, needle):
     spec = parse_spec(text, "bad.toml")
     with pytest.raises(SpecError) as info:
@@ -122,8 +135,7 @@ def test_unknown_learner_is_a_clear_error():
 
 def test_unimportable_lazy_learner_names_it(monkeypatch):
     monkeypatch.setitem(LEARNERS, "ghost", "myomorph.no_such_module:run")
-    with pytest.raises(LearnerError,
-                       match="learner 'ghost': cannot import 'myomorph.no_such_module'"):
+    with pytest.raises(LearnerError, match="learner 'ghost': cannot import 'myomorph.no_such_module'"):
         get_learner("ghost")
     with pytest.raises(LearnerError, match="has no function 'nope'"):
         get_learner("myomorph.experiments.toy:nope")

@@ -39,8 +39,11 @@ def _locked(extra_spec=None):
 
 
 def _contact_spheres(model):
-    return [g for g in range(model.ngeom)
-            if model.geom_contype[g] and model.geom(g).name.startswith(("heel_", "ball_", "toe_"))]
+    return [
+        g
+        for g in range(model.ngeom)
+        if model.geom_contype[g] and model.geom(g).name.startswith(("heel_", "ball_", "toe_"))
+    ]
 
 
 def _inside_convex_hull(points, p) -> bool:
@@ -93,8 +96,10 @@ def test_total_mass_and_segments(model):
     # the OpenSim segments are kept as they are; head + arms + trunk = the OpenSim torso
     for name, mass in (("pelvis", 11.777), ("femur_r", 9.3014), ("tibia_l", 3.7075), ("calcn_r", 1.25)):
         assert model.body(name).mass[0] == pytest.approx(mass)
-    hat = sum(model.body(b).mass[0] for b in ("torso", "head", "upper_arm_r", "forearm_r", "hand_r",
-                                              "upper_arm_l", "forearm_l", "hand_l"))
+    hat = sum(
+        model.body(b).mass[0]
+        for b in ("torso", "head", "upper_arm_r", "forearm_r", "hand_r", "upper_arm_l", "forearm_l", "hand_l")
+    )
     assert hat == pytest.approx(34.2366, abs=1e-4)
     assert model.body("head").mass[0] == pytest.approx(0.0694 * fb.TOTAL_MASS, rel=1e-3)  # de Leva 1996
 
@@ -157,9 +162,13 @@ def _moment_arms_at(model, data, q):
 
 def _published(tendon):
     """Published moment arm of a tendon per controlled joint (0 where it does not cross)."""
-    kind, side = fb.muscle_kind(tendon), tendon[len(fb.muscle_kind(tendon)):]
-    return np.array([fb.PUBLISHED_MOMENT_ARMS[kind].get(fb.joint_kind(j), 0.0)
-                     if (j.endswith(side) or side == "") else 0.0 for j in fb.JOINTS])
+    kind, side = fb.muscle_kind(tendon), tendon[len(fb.muscle_kind(tendon)) :]
+    return np.array(
+        [
+            fb.PUBLISHED_MOMENT_ARMS[kind].get(fb.joint_kind(j), 0.0) if (j.endswith(side) or side == "") else 0.0
+            for j in fb.JOINTS
+        ]
+    )
 
 
 def test_moment_arms_at_standing_match_the_published_table(model):
@@ -169,7 +178,7 @@ def test_moment_arms_at_standing_match_the_published_table(model):
         pub = _published(t)
         np.testing.assert_array_equal(np.sign(np.round(R[i], 6)), np.sign(pub), err_msg=t)
         np.testing.assert_allclose(R[i], pub, atol=2e-4, err_msg=t)  # wrap radius = published arm
-    r, left = R[: 8], R[8:16]
+    r, left = R[:8], R[8:16]
     np.testing.assert_allclose(left[:, [3, 4, 5]], r[:, [0, 1, 2]], atol=1e-9)  # left = right
 
 
@@ -222,9 +231,16 @@ def test_hill_params_are_valid_and_published():
     assert tuple(params) == fb.TENDONS
     assert params["SOL_l"] == params["SOL_r"]
     # Geyer & Herr 2010, Table I (F_max N, l_opt m, l_slack m) and Song & Geyer 2015 (RF)
-    published = {"SOL": (4000, 0.04, 0.26), "TA": (800, 0.06, 0.24), "GAS": (1500, 0.05, 0.40),
-                 "VAS": (6000, 0.08, 0.23), "HAM": (3000, 0.10, 0.31), "GLU": (1500, 0.11, 0.13),
-                 "HFL": (2000, 0.11, 0.10), "RF": (1200, 0.08, 0.35)}
+    published = {
+        "SOL": (4000, 0.04, 0.26),
+        "TA": (800, 0.06, 0.24),
+        "GAS": (1500, 0.05, 0.40),
+        "VAS": (6000, 0.08, 0.23),
+        "HAM": (3000, 0.10, 0.31),
+        "GLU": (1500, 0.11, 0.13),
+        "HFL": (2000, 0.11, 0.10),
+        "RF": (1200, 0.08, 0.35),
+    }
     for kind, (F, lo, ls) in published.items():
         e = fb.MUSCLE_TABLE[kind]
         assert (e.F_max, e.l_opt, e.l_slack) == (F, lo, ls)
@@ -259,8 +275,9 @@ def test_squat_posture_keeps_the_hip_over_the_ankle_and_the_trunk_upright(model)
     for side in SIDES:
         hip, ankle = data.xanchor[model.joint("hip" + side).id], data.xanchor[model.joint("ankle" + side).id]
         assert abs(hip[0] - ankle[0]) < 0.005  # 3.6 mm: OpenSim's knee sits that far behind the femur axis
-        np.testing.assert_allclose(data.xmat[model.body("calcn" + side).id], data.xmat[model.body("pelvis").id],
-                                   atol=1e-12)  # ankle + knee + hip = 0: foot and pelvis parallel
+        np.testing.assert_allclose(
+            data.xmat[model.body("calcn" + side).id], data.xmat[model.body("pelvis").id], atol=1e-12
+        )  # ankle + knee + hip = 0: foot and pelvis parallel
     for kind, value in fb.squat_targets().model_angles().items():
         lo, hi = model.jnt_range[model.joint(kind + "_r").id]
         assert lo + 0.05 < value < hi - 0.05  # the squat lies inside the joint ranges
@@ -285,9 +302,11 @@ def test_only_the_body_and_the_floor_collide(model):
     for g in range(model.ngeom):
         if g == floor:
             continue
-        hits_body = any((model.geom_contype[g] & model.geom_conaffinity[h]) or
-                        (model.geom_contype[h] & model.geom_conaffinity[g]) for h in range(model.ngeom)
-                        if h not in (g, floor))
+        hits_body = any(
+            (model.geom_contype[g] & model.geom_conaffinity[h]) or (model.geom_contype[h] & model.geom_conaffinity[g])
+            for h in range(model.ngeom)
+            if h not in (g, floor)
+        )
         assert not hits_body, model.geom(g).name
 
 
@@ -372,8 +391,11 @@ def test_joint_limits_are_one_sided(model):
         data.qpos[model.jnt_qposadr[knee]] = q
         data.qpos[2] += 0.5  # off the floor: no contacts
         mujoco.mj_forward(model, data)
-        rows = [i for i in range(data.nefc) if data.efc_type[i] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT
-                and data.efc_id[i] == knee]
+        rows = [
+            i
+            for i in range(data.nefc)
+            if data.efc_type[i] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT and data.efc_id[i] == knee
+        ]
         return data.qfrc_constraint[model.jnt_dofadr[knee]], rows
 
     for q in (-2.0, -1.0, -0.01):
@@ -397,8 +419,9 @@ def test_halving_the_physics_step_with_hill_muscles():
     stim = np.repeat(phases, 30, axis=0)
     runs = []
     for dt, skip in ((0.001, 10), (0.0005, 20)):
-        env = MorphologyEnv(full_body(), HillMuscle(params=fb.hill_params()), _Stand.make(), timestep=dt,
-                            frame_skip=skip)
+        env = MorphologyEnv(
+            full_body(), HillMuscle(params=fb.hill_params()), _Stand.make(), timestep=dt, frame_skip=skip
+        )
         env.reset(seed=0)
         q = []
         for u in stim:

@@ -56,8 +56,8 @@ def test_jump_cost_closed_form_at_liftoff():
     assert list(liftoff_index(touch)) == [3, T - 1]
     cost, terms = jump_cost(p, v, touch, gravity=9.81, com0=np.array([[0.01, 0.0, 0.0]] * 2))
     z0, z1 = p[0, 3, 2], p[1, T - 1, 2]
-    assert terms["height"][0] == pytest.approx(-(z0 + 3.0 ** 2 / (2 * 9.81)))
-    assert terms["height"][1] == pytest.approx(-(z1 + 4.0 ** 2 / (2 * 9.81)))
+    assert terms["height"][0] == pytest.approx(-(z0 + 3.0**2 / (2 * 9.81)))
+    assert terms["height"][1] == pytest.approx(-(z1 + 4.0**2 / (2 * 9.81)))
     np.testing.assert_allclose(terms["drift"], 0.02 + 0.02)
     np.testing.assert_allclose(cost, terms["height"] + terms["drift"])
     v[1, -1, 2] = -3.0  # falling at the fallback sample: no credit for the speed
@@ -128,7 +128,7 @@ def test_a_strong_push_lifts_off_and_is_detected():
     lifted = [i["lifted_off"] for i in infos]
     assert any(lifted)
     k = lifted.index(True)
-    after = [sum(i["cost_terms"].values()) for i in infos[k + 1:]]
+    after = [sum(i["cost_terms"].values()) for i in infos[k + 1 :]]
     np.testing.assert_array_equal(after, 0.0)
     assert infos[-1]["jump_height"] > z0 + 0.1  # rose well above the squat's COM
     assert infos[-1]["jump_height"] == pytest.approx(-sum(i["cost_terms"]["height"] for i in infos))
@@ -276,7 +276,13 @@ def test_shipped_full_body_specs_expand():
     assert len(load_spec("fig3_oc_fullbody").expand()) == 2 * 2 * 3 * 5
     ablations = load_spec("fig11_ablations_fullbody").expand()
     assert {r.config["morphology"] for r in ablations} == {
-        "muscle", "torque", "muscle-no-fl", "muscle-const-r", "muscle-no-fv", "muscle-no-actdyn"}
+        "muscle",
+        "torque",
+        "muscle-no-fl",
+        "muscle-const-r",
+        "muscle-no-fv",
+        "muscle-no-actdyn",
+    }
     # the optional MPC fields stay out of other specs' resolved configs (their run ids are unchanged)
     assert all("hip_force" not in r.config for r in load_spec("fig7_mpc").expand())
 
@@ -290,10 +296,15 @@ def test_squat_force_figure_from_saved_files(tmp_path):
         run = tmp_path / f"{morph}_{force[0]:g}"
         run.mkdir()
         config = {"task": "FullBodySquat", "morphology": morph, "hip_force": force, "hip_force_window": [0.45, 0.5]}
-        (run / "config.json").write_text(json.dumps({"cell": {"morphology": morph, "hip_force": force},
-                                                     "config": config}))
-        np.savez(run / "mpc_trajectory.npz", hip_height=np.linspace(0.94, 0.8, 91), cost_over_time=np.arange(1.0, 91.0),
-                 dt=0.01)
+        (run / "config.json").write_text(
+            json.dumps({"cell": {"morphology": morph, "hip_force": force}, "config": config})
+        )
+        np.savez(
+            run / "mpc_trajectory.npz",
+            hip_height=np.linspace(0.94, 0.8, 91),
+            cost_over_time=np.arange(1.0, 91.0),
+            dt=0.01,
+        )
     out = plot_sweep(tmp_path, tmp_path / "fig.png")
     assert out.exists() and out.stat().st_size > 10_000
     with pytest.raises(FileNotFoundError):

@@ -34,8 +34,9 @@ FLEXORS, EXTENSORS = [0, 2, 4], [1, 3, 5]
 
 
 def make(morph=None, qvel_noise=0.0, **env_kwargs) -> MorphologyEnv:
-    return MorphologyEnv(hill_test_arm(), morph if morph is not None else HillMuscle(), Reaching(qvel_noise=qvel_noise),
-                         **env_kwargs)
+    return MorphologyEnv(
+        hill_test_arm(), morph if morph is not None else HillMuscle(), Reaching(qvel_noise=qvel_noise), **env_kwargs
+    )
 
 
 def reaching_pattern(steps: int = 90, c: float = 0.01) -> np.ndarray:
@@ -129,8 +130,12 @@ def test_observation_and_actuator_info():
     act = info["actuator"]
     assert set(act) == {"joint_torque", "activation", "length", "velocity", "force"}
     layout = dict(env.obs_layout)
-    for key, term in (("length", "muscle_length"), ("velocity", "muscle_velocity"), ("force", "muscle_force"),
-                      ("activation", "muscle_activation")):
+    for key, term in (
+        ("length", "muscle_length"),
+        ("velocity", "muscle_velocity"),
+        ("force", "muscle_force"),
+        ("activation", "muscle_activation"),
+    ):
         np.testing.assert_array_equal(act[key], obs[layout[term]])
         assert np.shares_memory(act[key], obs)  # views of the observation block, as in muscle.py
     np.testing.assert_array_equal(act["joint_torque"], env.data.qfrc_actuator)

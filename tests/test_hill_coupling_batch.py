@@ -38,8 +38,12 @@ class Sensors:
 
 def make(morph: HillMuscle | None = None, integrator: str | None = None, sensors: bool = True) -> MorphologyEnv:
     morph = morph if morph is not None else HillMuscle()
-    env = MorphologyEnv(hill_test_arm(), morph, Reaching(qvel_noise=0.01),
-                        perturbations=[Sensors(not morph.constant_lever_arms)] if sensors else [])
+    env = MorphologyEnv(
+        hill_test_arm(),
+        morph,
+        Reaching(qvel_noise=0.01),
+        perturbations=[Sensors(not morph.constant_lever_arms)] if sensors else [],
+    )
     if integrator is not None:
         env.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator}")
     return env

@@ -41,7 +41,13 @@ def test_spanned_joints_follow_the_tendon_path():
     body = arm_hill()
     arm = body.spec().compile()
     assert [spanned_joints(arm, arm.tendon(t).id, body.joints) for t in body.tendons] == [
-        ("shoulder",), ("shoulder",), ("elbow",), ("elbow",), ("shoulder", "elbow"), ("shoulder", "elbow")]
+        ("shoulder",),
+        ("shoulder",),
+        ("elbow",),
+        ("elbow",),
+        ("shoulder", "elbow"),
+        ("shoulder", "elbow"),
+    ]
 
 
 def test_ranges_equal_a_scan_of_every_joint_together():
@@ -64,6 +70,8 @@ def test_ranges_equal_a_scan_of_every_joint_together():
 
 
 def test_a_spanned_joint_without_a_range_is_named():
-    model = mujoco.MjModel.from_xml_string(LEG.replace('name="knee" axis="0 1 0" range="-2 0"', 'name="knee" axis="0 1 0"'))
+    model = mujoco.MjModel.from_xml_string(
+        LEG.replace('name="knee" axis="0 1 0" range="-2 0"', 'name="knee" axis="0 1 0"')
+    )
     with pytest.raises(ValueError, match="knee"):
         tendon_length_ranges(model, range(model.ntendon), JOINTS)

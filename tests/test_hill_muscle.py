@@ -80,7 +80,15 @@ def test_named_sets():
 
 @pytest.mark.parametrize(
     "field, value",
-    [("l_opt", -0.1), ("F_max", -1420.0), ("F_max", 0.0), ("l_SEE0", 0.0), ("R_SE", 1.5), ("dU_l", float("nan")), ("F_e", 0.5)],
+    [
+        ("l_opt", -0.1),
+        ("F_max", -1420.0),
+        ("F_max", 0.0),
+        ("l_SEE0", 0.0),
+        ("R_SE", 1.5),
+        ("dU_l", float("nan")),
+        ("F_e", 0.5),
+    ],
 )
 def test_bad_values_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):

@@ -34,8 +34,16 @@ def obs_term(env, obs, name):
 def test_observation_layout_and_sizes():
     env = make()
     names = [n for n, _ in env.obs_layout]
-    assert names[-8:] == ["pelvis_height", "pelvis_angle", "root_velocity", "head_position", "torso_angle",
-                          "com_height", "com_velocity", "foot_contact"]
+    assert names[-8:] == [
+        "pelvis_height",
+        "pelvis_angle",
+        "root_velocity",
+        "head_position",
+        "torso_angle",
+        "com_height",
+        "com_velocity",
+        "foot_contact",
+    ]
     assert env.observation_space.shape == (7 + 7 + 21 + 13,)
     assert env.task.max_episode_steps == 1000
 
@@ -114,7 +122,7 @@ def test_free_fall_start_falls_freely_during_settling():
     assert obs_term(env, obs, "com_velocity")[1] == pytest.approx(-G * t, abs=1e-9)
     assert obs_term(env, obs, "com_velocity")[0] == pytest.approx(0.0, abs=1e-9)
     assert obs_term(env, obs, "foot_contact") == pytest.approx([0.0, 0.0])
-    assert env.data.xpos[env.model.body("pelvis").id, 2] == pytest.approx(1.5 - 0.5 * G * t ** 2, abs=0.01)
+    assert env.data.xpos[env.model.body("pelvis").id, 2] == pytest.approx(1.5 - 0.5 * G * t**2, abs=0.01)
 
 
 def test_com_velocity_is_the_true_centre_of_mass_velocity(rng):
@@ -154,7 +162,7 @@ def test_reward_terms_in_closed_form(vz, expected):
     result = env.task.evaluate(env.model, env.data, u)
     assert result.terms["velocity"] == pytest.approx(expected, rel=1e-12)
     assert result.terms["alive"] == 1.0
-    assert result.terms["effort"] == pytest.approx(-1e-4 * np.mean(u ** 2), rel=1e-12)
+    assert result.terms["effort"] == pytest.approx(-1e-4 * np.mean(u**2), rel=1e-12)
     assert result.terms["joint_limit"] == pytest.approx(-2e-3)
     assert result.reward == pytest.approx(sum(result.terms.values()))
     assert not result.terminated and result.info["com_velocity"] == pytest.approx(vz)
@@ -173,13 +181,16 @@ def test_difference_velocity_matches_the_com_rise_per_step():
     assert np.array_equal(env.task.get_state(), state)
 
 
-@pytest.mark.parametrize("edit, reason", [
-    ({"pelvis_ty": -0.8}, "pelvis"),
-    ({"lumbar": -1.25}, "torso_forward"),
-    ({"lumbar": 0.95}, "torso_backward"),
-    ({"pelvis_tilt": -0.5, "lumbar": -0.8}, "torso_forward"),
-    ({"pelvis_ty": -1.35}, "skull"),
-])
+@pytest.mark.parametrize(
+    "edit, reason",
+    [
+        ({"pelvis_ty": -0.8}, "pelvis"),
+        ({"lumbar": -1.25}, "torso_forward"),
+        ({"lumbar": 0.95}, "torso_backward"),
+        ({"pelvis_tilt": -0.5, "lumbar": -0.8}, "torso_forward"),
+        ({"pelvis_ty": -1.35}, "skull"),
+    ],
+)
 def test_termination_conditions(edit, reason):
     env = make(noise=0.0, settle_steps=0)
     _state(env, 0.0)
@@ -204,11 +215,18 @@ def test_torso_angle_is_the_forward_pitch_of_the_torso_frame():
     assert head[0] > 0.1  # the head is ahead of the pelvis
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"start": "crouch"}, "start"), ({"velocity": "fd"}, "velocity"), ({"noise": 2.0}, "noise"),
-    ({"settle_steps": -1}, "settle_steps"), ({"torso_limits": (0.1, 1.0)}, "torso_limits"),
-    ({"v_clip": 0.0}, "v_clip"), ({"max_episode_steps": 0}, "max_episode_steps"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"start": "crouch"}, "start"),
+        ({"velocity": "fd"}, "velocity"),
+        ({"noise": 2.0}, "noise"),
+        ({"settle_steps": -1}, "settle_steps"),
+        ({"torso_limits": (0.1, 1.0)}, "torso_limits"),
+        ({"v_clip": 0.0}, "v_clip"),
+        ({"max_episode_steps": 0}, "max_episode_steps"),
+    ],
+)
 def test_bad_arguments_are_named(kwargs, word):
     with pytest.raises(ValueError, match=word):
         Hopping(**kwargs)

@@ -13,10 +13,20 @@ JOINTS = ("lumbar", "hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l")
 def _run(root, name, f_max, seed, peaks):
     run = root / name
     run.mkdir()
-    config = {"task": "BipedHop", "morphology": "muscle", "agent_preset": "released-code", "env_id": "",
-              "env_kwargs": {"morphology_kwargs": {"f_max": f_max}}, "agent": {"parallel": 1},
-              "steps": 6000, "epoch_steps": 3000, "test_episodes": 1, "peak_episodes": 2, "peak_seed": 1,
-              "robustness": None}
+    config = {
+        "task": "BipedHop",
+        "morphology": "muscle",
+        "agent_preset": "released-code",
+        "env_id": "",
+        "env_kwargs": {"morphology_kwargs": {"f_max": f_max}},
+        "agent": {"parallel": 1},
+        "steps": 6000,
+        "epoch_steps": 3000,
+        "test_episodes": 1,
+        "peak_episodes": 2,
+        "peak_seed": 1,
+        "robustness": None,
+    }
     (run / "config.json").write_text(json.dumps({"spec": "fig12_hopping_fmax", "seed": seed, "config": config}))
     (run / "peak_torques.json").write_text(json.dumps({"peak_torques": dict(zip(JOINTS, peaks))}))
 

@@ -8,19 +8,23 @@ from myomorph.experiments.spec import load_spec
 from myomorph.rl.config import MPOConfig
 
 
-@pytest.mark.parametrize("name, learner, preset, runs, quick_runs", [
-    ("fig3_rl_hopping", "mpo", "released-code", 16, 2),
-    ("fig10_hopping_forces", "mpo-forces", "perturbation", 16, 2),
-    ("fig12_hopping_fmax", "mpo-peaks", "released-code", 32, 2),
-])
+@pytest.mark.parametrize(
+    "name, learner, preset, runs, quick_runs",
+    [
+        ("fig3_rl_hopping", "mpo", "released-code", 16, 2),
+        ("fig10_hopping_forces", "mpo-forces", "perturbation", 16, 2),
+        ("fig12_hopping_fmax", "mpo-peaks", "released-code", 32, 2),
+    ],
+)
 def test_hopping_specs_expand(name, learner, preset, runs, quick_runs):
     spec = load_spec(name)
     full, quick = spec.expand(), spec.expand(quick=True)
     assert spec.learner == learner and len(full) == runs and len(quick) == quick_runs
     for run in full + quick:
         assert run.config["task"] == "BipedHop" and run.config["agent_preset"] == preset
-        MPOConfig.from_dict({**agent_preset("BipedHop", run.config["morphology"], preset),
-                             **(run.config["agent"] or {})})
+        MPOConfig.from_dict(
+            {**agent_preset("BipedHop", run.config["morphology"], preset), **(run.config["agent"] or {})}
+        )
     assert {r.seed for r in full} == set(range(1, 9))
     assert max(r.config["steps"] for r in quick) <= 10_000
 

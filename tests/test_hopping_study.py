@@ -15,7 +15,7 @@ def ballistic(hops=3, v0=1.0, ground=10, tail_air=0):
     """Contact and COM height of hops with take-off speed v0 (flight 2 v0 / g, rise v0^2 / 2g)."""
     n_air = int(round(2 * v0 / G / DT))
     t = np.arange(1, n_air + 1) * DT
-    flight = 1.0 + v0 * t - 0.5 * G * t ** 2
+    flight = 1.0 + v0 * t - 0.5 * G * t**2
     com, contact = [np.full(ground, 1.0)], [np.ones((ground, 2))]
     for _ in range(hops):
         com += [flight, np.full(ground, 1.0)]
@@ -84,13 +84,26 @@ def test_figure_and_table_from_saved_files(tmp_path):
         (run / "config.json").write_text(json.dumps({"cell": {"morphology": morph}, "config": {}}))
         returns = np.array([np.full(4, 100.0), np.full(4, 100.0 * (1 - drop))])
         n = 50
-        result = {"sigmas": np.array([0.0, 100.0]), "returns": returns, "lengths": np.full((2, 4), 100),
-                  "hops": np.ones((2, 4)), "relative": returns.mean(1) / 100.0, "trace_sigmas": np.array([0.0, 100.0])}
+        result = {
+            "sigmas": np.array([0.0, 100.0]),
+            "returns": returns,
+            "lengths": np.full((2, 4), 100),
+            "hops": np.ones((2, 4)),
+            "relative": returns.mean(1) / 100.0,
+            "trace_sigmas": np.array([0.0, 100.0]),
+        }
         for k in range(2):
-            result.update({f"trace{k}_com_height": rng.uniform(0.9, 1.1, n), f"trace{k}_contact": np.ones((n, 2)),
-                           f"trace{k}_starts": np.array([0, 25]), f"trace{k}_returns": np.ones(2),
-                           f"trace{k}_lengths": np.array([25, 25]), f"trace{k}_pushes": np.zeros(n),
-                           f"trace{k}_dt": np.array(0.01)})
+            result.update(
+                {
+                    f"trace{k}_com_height": rng.uniform(0.9, 1.1, n),
+                    f"trace{k}_contact": np.ones((n, 2)),
+                    f"trace{k}_starts": np.array([0, 25]),
+                    f"trace{k}_returns": np.ones(2),
+                    f"trace{k}_lengths": np.array([25, 25]),
+                    f"trace{k}_pushes": np.zeros(n),
+                    f"trace{k}_dt": np.array(0.01),
+                }
+            )
         hopping.save(result, run / "forces.npz")
         expected.setdefault(morph, []).append(1 - drop)
         assert relative_per_run(hopping.load(run / "forces.npz"))[1] == pytest.approx(1 - drop)
@@ -106,12 +119,17 @@ def test_trace_files_round_trip_and_draw(tmp_path):
 
     env = hopping.make_env("myomorph/BipedHop-torque-v0", sigma=200.0)
     trace = hopping.rollouts(_zero, env, 2, seed=1)
-    path = hopping.save_trace(trace, tmp_path / "a_trace.npz", run="a", env="myomorph/BipedHop-torque-v0",
-                              sigma=200.0, hops="0 0")
+    path = hopping.save_trace(
+        trace, tmp_path / "a_trace.npz", run="a", env="myomorph/BipedHop-torque-v0", sigma=200.0, hops="0 0"
+    )
     back, meta = hopping.load_trace(path)
     np.testing.assert_array_equal(back.com_height, trace.com_height)
-    assert back.falls == trace.falls and meta == {"run": "a", "env": "myomorph/BipedHop-torque-v0",
-                                                  "sigma": 200.0, "hops": "0 0"}
+    assert back.falls == trace.falls and meta == {
+        "run": "a",
+        "env": "myomorph/BipedHop-torque-v0",
+        "sigma": 200.0,
+        "hops": "0 0",
+    }
     # the trace's COM is MuJoCo's subtree COM of the root after each step, and episodes are back to back
     assert back.starts.tolist() == [0, int(back.lengths[0])] and back.com_height.size == back.lengths.sum()
     out = plot_traces([path], tmp_path / "t.png")

@@ -71,12 +71,15 @@ def test_search_runs_on_the_runner_and_continues(tmp_path):
     assert len(list((tmp_path / "toy_hpo").glob("iter*/*/result.json"))) == 12
 
 
-@pytest.mark.parametrize("text, word", [
-    (SPEC.replace('seed = 3', 'seed = 3\nbogus = 1'), "bogus"),
-    (SPEC.replace('sigma0 = [0.001, 3.0]', 'sigma0 = [3.0]'), "sigma0"),
-    (SPEC.replace('elite = 2', 'elite = 9'), "elite"),
-    (SPEC.replace('[cem]', '[cem]\npopulation = 3'), "population"),
-])
+@pytest.mark.parametrize(
+    "text, word",
+    [
+        (SPEC.replace("seed = 3", "seed = 3\nbogus = 1"), "bogus"),
+        (SPEC.replace("sigma0 = [0.001, 3.0]", "sigma0 = [3.0]"), "sigma0"),
+        (SPEC.replace("elite = 2", "elite = 9"), "elite"),
+        (SPEC.replace("[cem]", "[cem]\npopulation = 3"), "population"),
+    ],
+)
 def test_bad_hpo_specs_are_named(text, word):
     with pytest.raises(SpecError, match=word):
         parse_hpo(text)

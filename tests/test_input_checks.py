@@ -8,39 +8,57 @@ from myomorph.morphologies import make_morphology
 from myomorph.tasks import Reaching
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"tau_max": "big"}, "tau_max"),
-    ({"tau_max": [1.0, 2.0, 3.0]}, "tau_max"),
-    ({"tau_max": float("nan")}, "tau_max"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"tau_max": "big"}, "tau_max"),
+        ({"tau_max": [1.0, 2.0, 3.0]}, "tau_max"),
+        ({"tau_max": float("nan")}, "tau_max"),
+    ],
+)
 def test_torque_limits_are_checked(kwargs, word):
     with pytest.raises(ValueError, match=word):
         make_env("ArmReachPrecise", "torque", morphology_kwargs=kwargs)
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"f_max": [1, 2]}, "f_max"), ({"f_max": "x"}, "f_max"), ({"vmax": float("inf")}, "vmax"),
-    ({"eps_numerator": 1}, "eps_numerator"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"f_max": [1, 2]}, "f_max"),
+        ({"f_max": "x"}, "f_max"),
+        ({"vmax": float("inf")}, "vmax"),
+        ({"eps_numerator": 1}, "eps_numerator"),
+    ],
+)
 def test_muscle_parameters_are_checked(kwargs, word):
     with pytest.raises(ValueError, match=word):
         make_morphology("muscle", **kwargs)
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"timestep": float("inf")}, "timestep"), ({"timestep": -0.001}, "timestep"),
-    ({"frame_skip": True}, "frame_skip"), ({"frame_skip": 0}, "frame_skip"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"timestep": float("inf")}, "timestep"),
+        ({"timestep": -0.001}, "timestep"),
+        ({"frame_skip": True}, "frame_skip"),
+        ({"frame_skip": 0}, "frame_skip"),
+    ],
+)
 def test_simulation_settings_are_checked(kwargs, word):
     with pytest.raises(ValueError, match=word):
         make_env("ArmReachPrecise", "torque", **kwargs)
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"qvel_noise": -1.0}, "qvel_noise"), ({"lambda_dist": "x"}, "lambda_dist"),
-    ({"lambda_effort": float("nan")}, "lambda_effort"), ({"constant": float("nan")}, "constant"),
-    ({"reach_distance": 0.0}, "reach_distance"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"qvel_noise": -1.0}, "qvel_noise"),
+        ({"lambda_dist": "x"}, "lambda_dist"),
+        ({"lambda_effort": float("nan")}, "lambda_effort"),
+        ({"constant": float("nan")}, "constant"),
+        ({"reach_distance": 0.0}, "reach_distance"),
+    ],
+)
 def test_reaching_parameters_fail_at_construction(kwargs, word):
     with pytest.raises(ValueError, match=word):
         Reaching(**kwargs)

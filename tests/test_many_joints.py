@@ -89,8 +89,9 @@ def test_symmetric_commands_drive_left_with_right(body, name, per_joint):
     low, high = env.action_space.low, env.action_space.high
     action = rng.uniform(low, high)
     env.step(action)
-    ids = {j: [env.model.actuator(n).id for n in env.morphology.actuator_names()
-               if n.startswith(j + "_")] for j in JOINTS}
+    ids = {
+        j: [env.model.actuator(n).id for n in env.morphology.actuator_names() if n.startswith(j + "_")] for j in JOINTS
+    }
     for left, right in MIRROR.items():
         np.testing.assert_array_equal(env.data.ctrl[ids[left]], env.data.ctrl[ids[right]])
     np.testing.assert_array_equal(env.data.ctrl[ids["hip_r"] + ids["knee_r"]], action)
@@ -110,8 +111,12 @@ def test_symmetric_needs_a_mirrored_body(tmp_path, body):
 
 
 def test_per_joint_muscle_native_equals_reference_over_random_states(body):
-    kwargs = dict(per_joint={"hip_r": {"f_max": 4000.0, "vmax": 1.0}, "knee_l": {"phi_min": -2.0, "phi_max": 0.0}},
-                  f_max=5000.0, vmax=0.8, eps_numerator=True)
+    kwargs = dict(
+        per_joint={"hip_r": {"f_max": 4000.0, "vmax": 1.0}, "knee_l": {"phi_min": -2.0, "phi_max": 0.0}},
+        f_max=5000.0,
+        vmax=0.8,
+        eps_numerator=True,
+    )
     native = MorphologyEnv(body, make_morphology("muscle", **kwargs), Idle())
     ref = MorphologyEnv(body, make_morphology("muscle", implementation="reference", **kwargs), Idle())
     native.reset(seed=0)

@@ -120,18 +120,26 @@ def test_ablations_change_the_force_as_described(rng):
 
 
 def test_no_activation_dynamics_applies_stimulation_at_once():
-    env = make_env("ArmReachPrecise", "muscle",
-                   morphology_kwargs={"implementation": "reference", "ablate": ["activation"]})
+    env = make_env(
+        "ArmReachPrecise", "muscle", morphology_kwargs={"implementation": "reference", "ablate": ["activation"]}
+    )
     env.reset(seed=0)
     u = np.array([0.2, 0.9, 0.4, 0.1])
     env.step(u)
     np.testing.assert_allclose(env.actuator_state()["activation"], u)
 
 
-@pytest.mark.parametrize("kwargs, word", [
-    ({"f_max": -1.0}, "f_max"), ({"f_max": 0.0}, "f_max"), ({"dt_a": 0.0}, "dt_a"),
-    ({"vmax": -0.5}, "vmax"), ({"phi_min": 1.0, "phi_max": -1.0}, "phi_max"), ({"bogus": 1}, "bogus"),
-])
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [
+        ({"f_max": -1.0}, "f_max"),
+        ({"f_max": 0.0}, "f_max"),
+        ({"dt_a": 0.0}, "dt_a"),
+        ({"vmax": -0.5}, "vmax"),
+        ({"phi_min": 1.0, "phi_max": -1.0}, "phi_max"),
+        ({"bogus": 1}, "bogus"),
+    ],
+)
 def test_bad_muscle_parameters_are_named(kwargs, word):
     with pytest.raises(ValueError, match=word):
         make_env("ArmReachPrecise", "muscle", morphology_kwargs=kwargs)

@@ -50,7 +50,7 @@ def test_cmaes_learner_rejects_unknown_keys(tmp_path):
 
 
 def test_mpc_learner_runs_and_reports_open_loop_and_closed_loop(tmp_path):
-    run_dir, result = _run(tmp_path, "mpc", 't_pred = 0.05\nknot = 0.05\nmaxeval = 6\nload_mass = 1.0')
+    run_dir, result = _run(tmp_path, "mpc", "t_pred = 0.05\nknot = 0.05\nmaxeval = 6\nload_mass = 1.0")
     assert result["mpc_evaluations"] > 0 and np.isfinite(result["mpc_cost"])
     traj = np.load(run_dir / "mpc_trajectory.npz")
     assert traj["qpos"].shape[0] == 91 and traj["controls"].shape == (90, 2)

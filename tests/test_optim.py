@@ -18,7 +18,7 @@ TARGET = np.array([1.0, 0.5])
 def hold_cost(traj):
     """Reach and hold the joint angles TARGET (a test cost with a known good solution)."""
     q, v = traj.qpos[:, 1:, :2], traj.qvel[:, 1:, :2]
-    return ((q - TARGET) ** 2).sum(axis=(1, 2)) + 0.01 * (v ** 2).sum(axis=(1, 2)), {}
+    return ((q - TARGET) ** 2).sum(axis=(1, 2)) + 0.01 * (v**2).sum(axis=(1, 2)), {}
 
 
 def _controls(env, rng, pop=5, steps=40):

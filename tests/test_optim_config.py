@@ -13,12 +13,30 @@ from myomorph.optim.config import MPCConfig, OCConfig
 # The cmaes learner's defaults as they were written before the typed config (an independent
 # record: the resolved configs, and so the run ids of every existing run directory, stay the same).
 OLD_OC_DEFAULTS = {
-    "task": "ArmHillSmoothReach", "morphology": "muscle", "morphology_kwargs": None, "task_kwargs": None,
-    "env_kwargs": None, "duration": 0.0, "c": 0.3, "interpolation": "hold", "popsize": 36, "generations": 100,
-    "sigma": 0.2, "x0": 0.5, "divergence_penalty": 1e6, "workers": 0, "reset_seed": 0,
+    "task": "ArmHillSmoothReach",
+    "morphology": "muscle",
+    "morphology_kwargs": None,
+    "task_kwargs": None,
+    "env_kwargs": None,
+    "duration": 0.0,
+    "c": 0.3,
+    "interpolation": "hold",
+    "popsize": 36,
+    "generations": 100,
+    "sigma": 0.2,
+    "x0": 0.5,
+    "divergence_penalty": 1e6,
+    "workers": 0,
+    "reset_seed": 0,
 }
-OLD_MPC_EXTRA = {"t_pred": 0.3, "knot": 0.1, "maxeval": 0, "load_mass": 0.0, "load_body": "forearm",
-                 "load_pos": [0.0, 0.0, 0.0]}
+OLD_MPC_EXTRA = {
+    "t_pred": 0.3,
+    "knot": 0.1,
+    "maxeval": 0,
+    "load_mass": 0.0,
+    "load_body": "forearm",
+    "load_pos": [0.0, 0.0, 0.0],
+}
 
 
 def test_defaults_are_the_learners_former_defaults():

@@ -50,11 +50,14 @@ def test_perturbed_keeps_the_time_limit_and_task():
     assert env.unwrapped.task.name == "ArmReachPrecise"
 
 
-@pytest.mark.parametrize("bad, word", [
-    (lambda: AddedMass("forearm", -1.0), "mass"),
-    (lambda: ChaoticLoad(cable=0.0), "cable"),
-    (lambda: make_env("ArmReachPrecise", "torque", perturbations=[ChaoticLoad(site="foot")]), "foot"),
-])
+@pytest.mark.parametrize(
+    "bad, word",
+    [
+        (lambda: AddedMass("forearm", -1.0), "mass"),
+        (lambda: ChaoticLoad(cable=0.0), "cable"),
+        (lambda: make_env("ArmReachPrecise", "torque", perturbations=[ChaoticLoad(site="foot")]), "foot"),
+    ],
+)
 def test_bad_perturbations_are_named(bad, word):
     with pytest.raises(ValueError, match=word):
         bad()
@@ -66,8 +69,9 @@ def test_added_mass_on_an_explicit_inertial_matches_mujocos_own_composition():
 
     from myomorph.models import arm_hill
 
-    ours = make_env("ArmHillSmoothReach", "torque",
-                    perturbations=[AddedMass("forearm", 1.0, pos=(0.3, 0.02, 0.0), radius=0.03)])
+    ours = make_env(
+        "ArmHillSmoothReach", "torque", perturbations=[AddedMass("forearm", 1.0, pos=(0.3, 0.02, 0.0), radius=0.03)]
+    )
     spec = arm_hill().spec()
     spec.compiler.fusestatic = True
     child = spec.body("forearm").add_body()
@@ -75,7 +79,7 @@ def test_added_mass_on_an_explicit_inertial_matches_mujocos_own_composition():
     child.ipos = [0.0, 0.0, 0.0]
     child.mass = 1.0
     child.explicitinertial = True
-    child.inertia = [0.4 * 1.0 * 0.03 ** 2] * 3
+    child.inertia = [0.4 * 1.0 * 0.03**2] * 3
     fused = spec.compile()
     a, b = ours.model.body("forearm"), fused.body("forearm")
     assert a.mass[0] == pytest.approx(b.mass[0])
@@ -119,8 +123,7 @@ def test_random_forces_choose_dofs_by_name_prefix_and_root():
     dofs = RandomForces(joints=("hip", "knee", "ankle")).dofs(model, env.body.joints)
     expected = [model.joint(j).dofadr[0] for j in ("hip_r", "hip_l", "knee_r", "knee_l", "ankle_r", "ankle_l")]
     assert sorted(dofs) == sorted(expected)  # the knee slides (knee_tx_*) are not "knee_" + side
-    assert "knee_tx_r" not in [model.joint(j).name for j in range(model.njnt)
-                               if model.jnt_dofadr[j] in dofs]
+    assert "knee_tx_r" not in [model.joint(j).name for j in range(model.njnt) if model.jnt_dofadr[j] in dofs]
     root = RandomForces(joints=("hip_r",), root=True).dofs(model, env.body.joints)
     names = ("hip_r", "pelvis_ty", "pelvis_tx", "pelvis_tilt")
     assert sorted(root) == sorted([model.joint(j).dofadr[0] for j in names])
@@ -186,14 +189,17 @@ def test_random_forces_act_through_qfrc_applied_during_the_step():
     assert not np.any(u.data.qfrc_applied)
 
 
-@pytest.mark.parametrize("bad, word", [
-    (lambda: RandomForces(p=1.5), "p must"),
-    (lambda: RandomForces(sigma=-1.0), "sigma"),
-    (lambda: RandomForces(joints="hip"), "joints"),
-    (lambda: Perturbed(gym.make(ARM), RandomForces(joints=("wrist",))), "wrist"),
-    (lambda: Perturbed(gym.make(ARM), RandomForces(root=True)), "root"),
-    (lambda: make_env("ArmReachPrecise", "torque", perturbations=[RandomForces()]), "Perturbed"),
-])
+@pytest.mark.parametrize(
+    "bad, word",
+    [
+        (lambda: RandomForces(p=1.5), "p must"),
+        (lambda: RandomForces(sigma=-1.0), "sigma"),
+        (lambda: RandomForces(joints="hip"), "joints"),
+        (lambda: Perturbed(gym.make(ARM), RandomForces(joints=("wrist",))), "wrist"),
+        (lambda: Perturbed(gym.make(ARM), RandomForces(root=True)), "root"),
+        (lambda: make_env("ArmReachPrecise", "torque", perturbations=[RandomForces()]), "Perturbed"),
+    ],
+)
 def test_bad_random_forces_are_named(bad, word):
     with pytest.raises(ValueError, match=word):
         bad()

@@ -13,8 +13,9 @@ from myomorph.report import colour_for, report
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
 
 
-@learner(defaults={**DEFAULTS, "morphology": "muscle"},
-                  report={"metrics": ["best_cost"], "x": "evaluations", "logy": True})
+@learner(
+    defaults={**DEFAULTS, "morphology": "muscle"}, report={"metrics": ["best_cost"], "x": "evaluations", "logy": True}
+)
 def morph_toy(config, run):
     """toy-cmaes under morphology names; (torque, seed 3) fails."""
     if config["morphology"] == "torque" and run.seed == 3:
@@ -48,8 +49,7 @@ def sweep(tmp_path_factory):
         res = run_spec(spec, tmp / "out", backend="serial", log=None)
     assert res.counts["done"] == 10 and res.counts["failed"] == 2
     # one more run is unfinished: it counts as incomplete, not as done
-    unfinished = next(r for r in res.runs if r.cell == {"morphology": "muscle", "sigma0": 0.5}
-                      and r.seed == 2)
+    unfinished = next(r for r in res.runs if r.cell == {"morphology": "muscle", "sigma0": 0.5} and r.seed == 2)
     (unfinished.dir / "result.json").unlink()
     return res
 
@@ -69,17 +69,19 @@ def drawn(sweep, tmp_path_factory):
         page = report(sweep.dir)
     finally:
         Figure.savefig = original
-    after = {p: p.stat().st_mtime_ns for p in sweep.dir.rglob("*")
-             if p.is_file() and "report" not in p.relative_to(sweep.dir).parts}
+    after = {
+        p: p.stat().st_mtime_ns
+        for p in sweep.dir.rglob("*")
+        if p.is_file() and "report" not in p.relative_to(sweep.dir).parts
+    }
     return page, figures, before, after
 
 
 def table(page_text):
     lines = page_text.splitlines()
-    start = lines.index("| morphology | sigma0 | n done | n failed | n incomplete | mean | std | "
-                        "IQM [95% CI] |")
+    start = lines.index("| morphology | sigma0 | n done | n failed | n incomplete | mean | std | IQM [95% CI] |")
     rows = []
-    for line in lines[start + 2:]:
+    for line in lines[start + 2 :]:
         if not line.startswith("|"):
             break
         rows.append([c.strip() for c in line.strip("|").split("|")])
@@ -123,8 +125,13 @@ def test_table_numbers_match_the_results(sweep, drawn):
     for row in rows:
         morphology, sigma0 = row[0], float(row[1])
         runs = [r for r in sweep.runs if r.cell == {"morphology": morphology, "sigma0": sigma0}]
-        finals = np.array([json.loads((r.dir / "result.json").read_text())["best_cost"]
-                           for r in runs if (r.dir / "result.json").exists()])
+        finals = np.array(
+            [
+                json.loads((r.dir / "result.json").read_text())["best_cost"]
+                for r in runs
+                if (r.dir / "result.json").exists()
+            ]
+        )
         n_failed = sum((r.dir / "error.json").exists() for r in runs)
         n_done = len(finals)
         assert row[2:5] == [str(n_done), str(n_failed), str(3 - n_done - n_failed)]

@@ -10,17 +10,20 @@ def trim_mean_by_hand(values, proportion=0.25):
     """scipy.stats.trim_mean: drop int(proportion * n) sorted values at each end."""
     values = sorted(values)
     cut = int(proportion * len(values))
-    kept = values[cut:len(values) - cut]
+    kept = values[cut : len(values) - cut]
     return sum(kept) / len(kept)
 
 
-@pytest.mark.parametrize("values, expected", [
-    ([5, 1, 9, 3, 7, 100, -50, 2], (2 + 3 + 5 + 7) / 4),  # n=8: drop 2 at each end
-    ([1, 2, 3, 4, 100], (2 + 3 + 4) / 3),  # n=5: drop 1 at each end
-    ([4, 1, 3, 2], (2 + 3) / 2),  # n=4: drop 1
-    ([3, 1, 2], 2.0),  # n=3: int(0.75) = 0, plain mean
-    ([7.5], 7.5),
-])
+@pytest.mark.parametrize(
+    "values, expected",
+    [
+        ([5, 1, 9, 3, 7, 100, -50, 2], (2 + 3 + 5 + 7) / 4),  # n=8: drop 2 at each end
+        ([1, 2, 3, 4, 100], (2 + 3 + 4) / 3),  # n=5: drop 1 at each end
+        ([4, 1, 3, 2], (2 + 3) / 2),  # n=4: drop 1
+        ([3, 1, 2], 2.0),  # n=3: int(0.75) = 0, plain mean
+        ([7.5], 7.5),
+    ],
+)
 def test_iqm_by_hand(values, expected):
     assert iqm(np.array(values)) == pytest.approx(expected, abs=1e-12)
     assert trim_mean_by_hand(values) == pytest.approx(expected, abs=1e-12)
@@ -68,8 +71,7 @@ def test_bootstrap_resamples_within_strata():
     # while an unstratified bootstrap of the same 8 values would vary.
     low, high = stratified_bootstrap_ci([np.zeros(2), np.ones(6)], lambda v, axis: v.mean(axis))
     assert low == high == 0.75
-    low, high = stratified_bootstrap_ci([np.r_[np.zeros(2), np.ones(6)]],
-                                        lambda v, axis: v.mean(axis))
+    low, high = stratified_bootstrap_ci([np.r_[np.zeros(2), np.ones(6)]], lambda v, axis: v.mean(axis))
     assert low < 0.75 < high
 
 

@@ -39,10 +39,19 @@ def test_from_dict_coerces_and_checks_types():
         MPOConfig.from_dict({"batch_size": 10.5})
 
 
-@pytest.mark.parametrize("changes", [
-    {"discount": 1.0}, {"batch_size": 0}, {"std_min": 2.0}, {"activation": "gelu"},
-    {"env_state": "magic"}, {"target_coeff": 0.0}, {"lr_dual": -1.0}, {"actor_sizes": []},
-])
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"discount": 1.0},
+        {"batch_size": 0},
+        {"std_min": 2.0},
+        {"activation": "gelu"},
+        {"env_state": "magic"},
+        {"target_coeff": 0.0},
+        {"lr_dual": -1.0},
+        {"actor_sizes": []},
+    ],
+)
 def test_validation_rejects_bad_values(changes):
     with pytest.raises(ValueError):
         MPOConfig.from_dict(changes)
@@ -50,10 +59,10 @@ def test_validation_rejects_bad_values(changes):
 
 def test_toml_roundtrip_and_unknown_key(tmp_path):
     path = tmp_path / "mpo.toml"
-    path.write_text('[mpo]\nlr_actor = 1e-3\nbatch_size = 256\nreturn_normalizer = true\n')
+    path.write_text("[mpo]\nlr_actor = 1e-3\nbatch_size = 256\nreturn_normalizer = true\n")
     cfg = MPOConfig.from_toml(path, table="mpo")
     assert (cfg.lr_actor, cfg.batch_size, cfg.return_normalizer) == (1e-3, 256, True)
-    path.write_text('lr_actor = 1e-3\nbogus_key = 3\n')
+    path.write_text("lr_actor = 1e-3\nbogus_key = 3\n")
     with pytest.raises(KeyError, match="bogus_key"):
         MPOConfig.from_toml(path)
 

@@ -23,8 +23,9 @@ from myomorph.rl.normalizers import ReturnNormalizer
 from myomorph.rl.updaters import ExpectedSarsaUpdater
 
 
-@pytest.mark.parametrize("obs_dim,act_dim,sizes,normalizer", [
-    (3, 1, (256, 256), False), (17, 6, (64, 32, 16), True), (5, 2, (8,), False)])
+@pytest.mark.parametrize(
+    "obs_dim,act_dim,sizes,normalizer", [(3, 1, (256, 256), False), (17, 6, (64, 32, 16), True), (5, 2, (8,), False)]
+)
 def test_buffered_many_sample_critic_equals_generic(obs_dim, act_dim, sizes, normalizer):
     torch.manual_seed(0)
     ret = ReturnNormalizer(0.99) if normalizer else None
@@ -75,23 +76,27 @@ def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
 
 
 def _filled_agent(obs_dim, act_dim, **overrides):
-    cfg = MPOConfig(parallel=1, sequential=2, batch_size=32, buffer_size=1000,
-                    **overrides)
+    cfg = MPOConfig(parallel=1, sequential=2, batch_size=32, buffer_size=1000, **overrides)
     agent = MPOAgent(obs_dim, act_dim, cfg, seed=7, num_envs=2)
     rng = np.random.default_rng(1)
     for _ in range(100):
         obs = rng.normal(size=(2, obs_dim)).astype(np.float32)
-        agent.replay.store(obs, rng.normal(size=(2, act_dim)).astype(np.float32),
-                           obs + 0.1, rng.normal(size=2), rng.random(2) < 0.05,
-                           np.zeros(2, bool))
+        agent.replay.store(
+            obs,
+            rng.normal(size=(2, act_dim)).astype(np.float32),
+            obs + 0.1,
+            rng.normal(size=2),
+            rng.random(2) < 0.05,
+            np.zeros(2, bool),
+        )
         agent.obs_normalizer.record(obs)
     agent.obs_normalizer.update()
     return agent
 
 
-@pytest.mark.parametrize("overrides", [{}, dict(critic_num_samples=5),
-                                       dict(return_normalizer=True, num_samples=4,
-                                            critic_num_samples=4)])
+@pytest.mark.parametrize(
+    "overrides", [{}, dict(critic_num_samples=5), dict(return_normalizer=True, num_samples=4, critic_num_samples=4)]
+)
 def test_update_equals_reference_implementation(overrides):
     fast, ref = _filled_agent(4, 2, **overrides), _filled_agent(4, 2, **overrides)
     for _ in range(5):

@@ -58,17 +58,22 @@ def test_reset_with_a_goal_fixes_it():
         env.reset(options={"goal": (1.0,)})
 
 
-@pytest.mark.parametrize("changes, word", [
-    ({"env_id": "Pendulum-v1", "task": "ArmReachPrecise", "morphology": "torque"}, "either"),
-    ({}, "no env"),
-    ({"task": "ArmReachPrecise", "morphology": "torque", "agent_preset": "tonic"}, "agent_preset"),
-])
+@pytest.mark.parametrize(
+    "changes, word",
+    [
+        ({"env_id": "Pendulum-v1", "task": "ArmReachPrecise", "morphology": "torque"}, "either"),
+        ({}, "no env"),
+        ({"task": "ArmReachPrecise", "morphology": "torque", "agent_preset": "tonic"}, "agent_preset"),
+    ],
+)
 def test_bad_mpo_configs_are_named(changes, word):
     with pytest.raises(ValueError, match=word):
         training_config({**MPO_DEFAULTS, **changes})
 
 
 def test_paper_presets_pick_the_morphology_settings():
-    muscle = training_config({**MPO_DEFAULTS, "task": "ArmReachPrecise", "morphology": "muscle", "agent_preset": "paper"})
+    muscle = training_config(
+        {**MPO_DEFAULTS, "task": "ArmReachPrecise", "morphology": "muscle", "agent_preset": "paper"}
+    )
     pd = training_config({**MPO_DEFAULTS, "env_id": "myomorph/ArmReachPrecise-pd-v0", "agent_preset": "paper"})
     assert muscle["agent"]["lr_actor"] == 3e-4 and pd["agent"]["lr_actor"] == 1e-3

@@ -21,9 +21,14 @@ SMALL = dict(actor_sizes=[16, 16], critic_sizes=[16, 16], parallel=1, sequential
 def _fill(replay, rewards, ends, extra=0.0):
     """Stores a sequence for 1 env; obs = t, next_obs = 100 + t, reward = rewards[t]."""
     for t, (r, end) in enumerate(zip(rewards, ends)):
-        replay.store(np.array([[t]], np.float32), np.array([[0.0]], np.float32),
-                     np.array([[100 + t]], np.float32), np.array([r + extra], np.float32),
-                     np.array([end == "term"]), np.array([end == "trunc"]))
+        replay.store(
+            np.array([[t]], np.float32),
+            np.array([[0.0]], np.float32),
+            np.array([[100 + t]], np.float32),
+            np.array([r + extra], np.float32),
+            np.array([end == "term"]),
+            np.array([end == "trunc"]),
+        )
 
 
 def test_nstep_returns_match_hand_computation():
@@ -31,13 +36,13 @@ def test_nstep_returns_match_hand_computation():
     _fill(replay, [1, 2, 3, 4, 5, 6, 7], [None, None, None, "term", None, "trunc", None])
     g = 0.5
     expected = [  # (return, discount product, next_obs)
-        (1 + g * 2 + g * g * 3, g ** 3, 102),   # full 3-step return
-        (2 + g * 3 + g * g * 4, 0.0, 103),      # reaches the termination: no bootstrap
-        (3 + g * 4, 0.0, 103),                  # cut at the termination
-        (4, 0.0, 103),                          # the terminal step itself
-        (5 + g * 6, g ** 2, 105),               # truncation: bootstraps from final obs
-        (6, g, 105),                            # the truncated step itself
-        (7, g, 106),                            # newest row: 1 step so far
+        (1 + g * 2 + g * g * 3, g**3, 102),  # full 3-step return
+        (2 + g * 3 + g * g * 4, 0.0, 103),  # reaches the termination: no bootstrap
+        (3 + g * 4, 0.0, 103),  # cut at the termination
+        (4, 0.0, 103),  # the terminal step itself
+        (5 + g * 6, g**2, 105),  # truncation: bootstraps from final obs
+        (6, g, 105),  # the truncated step itself
+        (7, g, 106),  # newest row: 1 step so far
     ]
     for row, (ret, disc, nxt) in enumerate(expected):
         assert replay.rewards[row, 0] == pytest.approx(ret)
@@ -49,9 +54,14 @@ def test_nstep_returns_match_hand_computation():
 def test_nstep_columns_are_independent_and_ring_wraps():
     replay = NStepReplay(8, 2, 1, 1, n_step=2, discount=0.9, rng=np.random.default_rng(0))
     for t in range(6):  # env 0 terminates at t=1, env 1 never
-        replay.store(np.full((2, 1), t, np.float32), np.zeros((2, 1), np.float32),
-                     np.full((2, 1), 100 + t, np.float32), np.array([1.0, 10.0], np.float32),
-                     np.array([t == 1, False]), np.array([False, False]))
+        replay.store(
+            np.full((2, 1), t, np.float32),
+            np.zeros((2, 1), np.float32),
+            np.full((2, 1), 100 + t, np.float32),
+            np.array([1.0, 10.0], np.float32),
+            np.array([t == 1, False]),
+            np.array([False, False]),
+        )
     assert replay.rows == 4 and replay.size == 4 and len(replay) == 8
     # Row of t=4 (index 0 after wrapping): both envs have 2-step returns.
     assert replay.obs[0, :, 0].tolist() == [4, 4]
@@ -72,8 +82,14 @@ def test_replay_state_roundtrip_continues_sampling():
     replay = NStepReplay(50, 2, 3, 1, 3, 0.9, np.random.default_rng(1))
     rng = np.random.default_rng(2)
     for _ in range(7):
-        replay.store(rng.normal(size=(2, 3)), rng.normal(size=(2, 1)), rng.normal(size=(2, 3)),
-                     rng.normal(size=2), np.array([False, True]), np.array([False, False]))
+        replay.store(
+            rng.normal(size=(2, 3)),
+            rng.normal(size=(2, 1)),
+            rng.normal(size=(2, 3)),
+            rng.normal(size=2),
+            np.array([False, True]),
+            np.array([False, False]),
+        )
     state = replay.state_dict()
     copy = NStepReplay(50, 2, 3, 1, 3, 0.9, np.random.default_rng(99))
     copy.load_state_dict(state)
@@ -164,8 +180,7 @@ def test_gaussian_helpers_match_torch_distributions():
     x = torch.randn(6, 2)
     p, q = torch.distributions.Normal(loc_p, sp), torch.distributions.Normal(loc_q, sq)
     torch.testing.assert_close(gaussian_log_prob(x, loc_p, sp), p.log_prob(x))
-    torch.testing.assert_close(gaussian_kl(loc_p, sp, loc_q, sq),
-                               torch.distributions.kl_divergence(p, q))
+    torch.testing.assert_close(gaussian_kl(loc_p, sp, loc_q, sq), torch.distributions.kl_divergence(p, q))
 
 
 def test_e_step_temperature_gradient_is_epsilon_minus_kl():
@@ -183,7 +198,7 @@ def _reference_mpo_loss(actor, log_duals, obs, actions, values, t_loc, t_scale, 
     sp = torch.nn.functional.softplus
     pos = sp(log_duals) + 1e-8
     k = (len(log_duals) - 2) // 2
-    temperature, penalty_t, a_mean, a_std = pos[0], pos[1], pos[2:2 + k], pos[2 + k:]
+    temperature, penalty_t, a_mean, a_std = pos[0], pos[1], pos[2 : 2 + k], pos[2 + k :]
 
     def dual(q, eps, temp):
         tempered = q.detach() / temp
@@ -210,6 +225,7 @@ def _reference_mpo_loss(actor, log_duals, obs, actions, values, t_loc, t_scale, 
 
 def test_closed_form_actor_and_dual_gradients_match_autograd():
     import copy
+
     cfg = MPOConfig(**SMALL)
     torch.manual_seed(1)
     actor = Actor(3, 2, (16, 16))
@@ -224,8 +240,7 @@ def test_closed_form_actor_and_dual_gradients_match_autograd():
         values = 5 * actions.sum(-1) - actions.square().sum(-1)
     ref_actor = copy.deepcopy(actor)
     ref_duals = updater.log_duals.detach().clone().requires_grad_(True)
-    _reference_mpo_loss(ref_actor, ref_duals, obs, actions, values, t_loc, t_scale,
-                        cfg).backward()
+    _reference_mpo_loss(ref_actor, ref_duals, obs, actions, values, t_loc, t_scale, cfg).backward()
     grads = updater.gradients(obs, actions, values, t_loc, t_scale)
     torch.autograd.backward(grads.outputs, grads.output_grads)
     torch.testing.assert_close(grads.dual_grad, ref_duals.grad, rtol=1e-4, atol=1e-6)
@@ -239,8 +254,9 @@ def _actor_step(values_fn, target_shift=0.0, steps=1):
     torch.manual_seed(0)
     actor = Actor(3, 2, (16, 16))
     updater = MPOActorUpdater(actor, 2, cfg)
-    optimizer = torch.optim.Adam([{"params": actor.parameters(), "lr": cfg.lr_actor},
-                                  {"params": [updater.log_duals], "lr": 0.1}])
+    optimizer = torch.optim.Adam(
+        [{"params": actor.parameters(), "lr": cfg.lr_actor}, {"params": [updater.log_duals], "lr": 0.1}]
+    )
     obs = torch.randn(64, 3)
     with torch.no_grad():
         loc, scale = actor(obs)
@@ -276,16 +292,22 @@ def test_alpha_mean_rises_when_mean_kl_exceeds_bound():
 
 
 def test_agent_update_runs_and_moves_targets():
-    cfg = MPOConfig(**SMALL, batch_iterations=3, batch_size=8, steps_before_batches=10,
-                    steps_between_batches=5, num_samples=4, critic_num_samples=4)
+    cfg = MPOConfig(
+        **SMALL,
+        batch_iterations=3,
+        batch_size=8,
+        steps_before_batches=10,
+        steps_between_batches=5,
+        num_samples=4,
+        critic_num_samples=4,
+    )
     agent = MPOAgent(3, 1, cfg, seed=0, num_envs=1)
     before = [p.clone() for p in agent.model.target_actor.parameters()]
     rng = np.random.default_rng(0)
     infos = []
     for t in range(12):
         obs = rng.normal(size=(1, 3)).astype(np.float32)
-        info = agent.observe(obs, agent.act(obs), obs + 1, np.array([-1.0]), np.array([False]),
-                             np.array([t == 5]))
+        info = agent.observe(obs, agent.act(obs), obs + 1, np.array([-1.0]), np.array([False]), np.array([t == 5]))
         infos.append(info)
     assert infos[8] is None and infos[9] is not None  # first block at 10 steps
     assert all(np.isfinite(v) for v in infos[9].values())

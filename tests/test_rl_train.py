@@ -18,17 +18,35 @@ from myomorph.rl.logger import COLUMNS, TIMING_COLUMNS, read_log
 
 torch.set_num_threads(1)
 
-TINY = dict(parallel=1, sequential=2, actor_sizes=[32, 32], critic_sizes=[32, 32],
-            steps_before_batches=100, steps_between_batches=20, batch_iterations=4,
-            batch_size=32, buffer_size=10_000, num_samples=8, critic_num_samples=8)
+TINY = dict(
+    parallel=1,
+    sequential=2,
+    actor_sizes=[32, 32],
+    critic_sizes=[32, 32],
+    steps_before_batches=100,
+    steps_between_batches=20,
+    batch_iterations=4,
+    batch_size=32,
+    buffer_size=10_000,
+    num_samples=8,
+    critic_num_samples=8,
+)
 ENV = "Pendulum-v1"
 SHORT = {"max_episode_steps": 60}  # short episodes: several end inside each epoch
 
 
 def _train(out, steps, seed=0, **changes):
-    return train(ENV, MPOConfig.from_dict({**TINY, **changes}), steps=steps, seed=seed,
-                 out_dir=out, env_kwargs=SHORT, test_episodes=1, epoch_steps=100,
-                 verbose=False)
+    return train(
+        ENV,
+        MPOConfig.from_dict({**TINY, **changes}),
+        steps=steps,
+        seed=seed,
+        out_dir=out,
+        env_kwargs=SHORT,
+        test_episodes=1,
+        epoch_steps=100,
+        verbose=False,
+    )
 
 
 def _reproducible(rows):
@@ -53,8 +71,16 @@ def _assert_same_state(a, b):
 
 def test_smoke_run_writes_log_checkpoint_and_finite_losses(tmp_path, capsys):
     start = time.perf_counter()
-    result = train(ENV, MPOConfig.from_dict(TINY), steps=300, seed=0, out_dir=tmp_path,
-                   env_kwargs=SHORT, test_episodes=2, epoch_steps=100)
+    result = train(
+        ENV,
+        MPOConfig.from_dict(TINY),
+        steps=300,
+        seed=0,
+        out_dir=tmp_path,
+        env_kwargs=SHORT,
+        test_episodes=2,
+        epoch_steps=100,
+    )
     elapsed = time.perf_counter() - start
     out = capsys.readouterr().out
     assert "steps/s" in out and "ETA" in out and "epoch 3" in out
@@ -72,16 +98,21 @@ def test_smoke_run_writes_log_checkpoint_and_finite_losses(tmp_path, capsys):
     assert times == sorted(times) and 0 < result["wall_time"] <= elapsed
     assert not list(tmp_path.glob(".*.tmp*"))  # atomic writes left no temp files
     # the same run directory as any runner run: report reads it, no mpo/ folder
-    assert {"config.json", "versions.json", "events.jsonl", "metrics.csv", "checkpoint.pkl",
-            "result.json", "lock"} <= {p.name for p in tmp_path.iterdir()}
+    assert {"config.json", "versions.json", "events.jsonl", "metrics.csv", "checkpoint.pkl", "result.json", "lock"} <= {
+        p.name for p in tmp_path.iterdir()
+    }
     assert not (tmp_path / "mpo").exists()
 
 
-@pytest.mark.parametrize("changes", [
-    {"env_state": "pickle"},
-    {"env_state": "reseed"},
-    {"env_state": "pickle", "parallel": 2, "sequential": 1, "return_normalizer": True},
-], ids=["pickle", "reseed", "async-2proc"])
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"env_state": "pickle"},
+        {"env_state": "reseed"},
+        {"env_state": "pickle", "parallel": 2, "sequential": 1, "return_normalizer": True},
+    ],
+    ids=["pickle", "reseed", "async-2proc"],
+)
 def test_resume_is_bit_identical(tmp_path, changes):
     straight, split = tmp_path / "straight", tmp_path / "split"
     _train(straight, 400, **changes)
@@ -112,6 +143,7 @@ class _Unpicklable:
 
     def __call__(self, **kwargs):
         import gymnasium as gym
+
         env = gym.make(ENV, **kwargs)
         env.unwrapped.lock = threading.Lock()
         return env
@@ -119,14 +151,24 @@ class _Unpicklable:
 
 def test_auto_env_state_falls_back_to_reseed_and_still_resumes_exactly(tmp_path):
     def run(out, steps):
-        return train(_Unpicklable(), MPOConfig.from_dict(TINY), steps=steps, seed=0,
-                     out_dir=out, env_kwargs=SHORT, test_episodes=1, epoch_steps=100,
-                     verbose=False)
+        return train(
+            _Unpicklable(),
+            MPOConfig.from_dict(TINY),
+            steps=steps,
+            seed=0,
+            out_dir=out,
+            env_kwargs=SHORT,
+            test_episodes=1,
+            epoch_steps=100,
+            verbose=False,
+        )
+
     assert run(tmp_path / "a", 300)["env_state"] == "reseed"
     run(tmp_path / "b", 100)
     run(tmp_path / "b", 300)
     assert _reproducible(read_log(tmp_path / "a" / "metrics.csv")) == _reproducible(
-        read_log(tmp_path / "b" / "metrics.csv"))
+        read_log(tmp_path / "b" / "metrics.csv")
+    )
 
 
 def test_resume_refuses_other_settings(tmp_path):
@@ -144,14 +186,12 @@ def test_load_policy_and_evaluate(tmp_path):
     b = evaluate(tmp_path, episodes=2, seed=5, env_kwargs=SHORT)
     assert a["score"] == b["score"] and len(a["returns"]) == 2 and a["lengths"] == [60, 60]
     with pytest.warns(UserWarning, match="no video"):
-        c = evaluate(tmp_path, episodes=1, seed=5, env_kwargs=SHORT,
-                     video_dir=tmp_path / "video")
+        c = evaluate(tmp_path, episodes=1, seed=5, env_kwargs=SHORT, video_dir=tmp_path / "video")
     assert c["video"] is None or (tmp_path / "video").exists()
 
 
 def test_run_training_dict_entry_point(tmp_path):
-    spec = dict(env_id=ENV, env_kwargs=SHORT, steps=200, epoch_steps=100, test_episodes=1,
-                agent=TINY)
+    spec = dict(env_id=ENV, env_kwargs=SHORT, steps=200, epoch_steps=100, test_episodes=1, agent=TINY)
     first = run_training(dict(spec, steps=100), tmp_path, seed=1)
     assert first["steps"] == 100
     second = run_training(spec, tmp_path, seed=1)  # resumes to 200
@@ -202,21 +242,39 @@ def test_myomorph_train_makes_a_run_directory_report_and_play_read(tmp_path):
     out = tmp_path / "run"
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
     cmd = [sys.executable, "-m", "myomorph.cli"]
-    done = subprocess.run(cmd + ["train", ENV, "--config", str(config), "--steps", "200",
-                                 "--epoch-steps", "100", "--test-episodes", "1", "--out", str(out)],
-                          capture_output=True, text=True, env=env, timeout=300)
+    done = subprocess.run(
+        cmd
+        + [
+            "train",
+            ENV,
+            "--config",
+            str(config),
+            "--steps",
+            "200",
+            "--epoch-steps",
+            "100",
+            "--test-episodes",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     rows = read_log(out / "metrics.csv")
     assert [r["step"] for r in rows] == ["100", "200"]
     record = json.loads((out / "config.json").read_text())
     assert record["learner"] == "mpo" and record["seed"] == 0 and record["config"]["steps"] == 200
-    rep = subprocess.run(cmd + ["report", str(out)], capture_output=True, text=True, env=env,
-                         timeout=300)
+    rep = subprocess.run(cmd + ["report", str(out)], capture_output=True, text=True, env=env, timeout=300)
     assert rep.returncode == 0, rep.stderr
     page = (out / "report" / "report.md").read_text()
     assert "1 done" in page and "`test_return_mean` against `step`" in page
-    play = subprocess.run(cmd + ["play", str(out), "--episodes", "1"], capture_output=True,
-                          text=True, env=env, timeout=300)
+    play = subprocess.run(
+        cmd + ["play", str(out), "--episodes", "1"], capture_output=True, text=True, env=env, timeout=300
+    )
     assert play.returncode == 0 and play.stdout.startswith("score"), play.stderr
 
 
@@ -227,8 +285,13 @@ def test_rl_does_not_import_the_runner():
 
     for path in Path(myomorph.rl.__file__).parent.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
-                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             assert not any(n.startswith("myomorph.experiments") for n in names), path
 
 
@@ -251,8 +314,7 @@ def test_policy_file_is_weights_only_and_gives_the_checkpoints_actions(tmp_path)
 
     _train(tmp_path, 200)
     ckpt = read_checkpoint(tmp_path / "checkpoint.pkl")["state"]
-    agent = MPOAgent(3, 1, MPOConfig.from_dict({**TINY, "buffer_size": 1, "parallel": 1,
-                                                "sequential": 1}), num_envs=1)
+    agent = MPOAgent(3, 1, MPOConfig.from_dict({**TINY, "buffer_size": 1, "parallel": 1, "sequential": 1}), num_envs=1)
     agent.load_state_dict({k: v for k, v in ckpt["agent"].items() if k != "replay"})
     obs = np.random.default_rng(0).normal(size=(16, 3)).astype(np.float32)
     (tmp_path / "checkpoint.pkl").unlink()  # load_policy reads policy.pt only
@@ -261,8 +323,10 @@ def test_policy_file_is_weights_only_and_gives_the_checkpoints_actions(tmp_path)
     torch.load(tmp_path / "policy.pt", weights_only=True)  # loads without unpickling code
     # a crafted file in its place is refused, its code never runs
     marker = tmp_path / "pwned"
-    for write in (lambda p: p.write_bytes(pickle.dumps(_Exploit(marker))),
-                  lambda p: torch.save({"format": "myomorph-policy-1", "x": _Exploit(marker)}, p)):
+    for write in (
+        lambda p: p.write_bytes(pickle.dumps(_Exploit(marker))),
+        lambda p: torch.save({"format": "myomorph-policy-1", "x": _Exploit(marker)}, p),
+    ):
         write(tmp_path / "policy.pt")
         with pytest.raises(PolicyFileError, match="refused"):
             load_policy(tmp_path)
@@ -277,21 +341,34 @@ def test_sigkilled_myomorph_train_resumes_to_the_uninterrupted_run(tmp_path):
     import sys
 
     config = tmp_path / "agent.toml"
-    config.write_text("\n".join(f"{k} = {json.dumps(v)}" for k, v in TINY.items())
-                      + "\ntorch_threads = 1\n")
+    config.write_text("\n".join(f"{k} = {json.dumps(v)}" for k, v in TINY.items()) + "\ntorch_threads = 1\n")
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
 
     def command(out):
-        return [sys.executable, "-m", "myomorph.cli", "train", ENV, "--config", str(config),
-                "--steps", "600", "--epoch-steps", "100", "--test-episodes", "1",
-                "--env-kwargs", json.dumps(SHORT), "--out", str(out)]
+        return [
+            sys.executable,
+            "-m",
+            "myomorph.cli",
+            "train",
+            ENV,
+            "--config",
+            str(config),
+            "--steps",
+            "600",
+            "--epoch-steps",
+            "100",
+            "--test-episodes",
+            "1",
+            "--env-kwargs",
+            json.dumps(SHORT),
+            "--out",
+            str(out),
+        ]
 
     straight, killed = tmp_path / "straight", tmp_path / "killed"
-    assert subprocess.run(command(straight), env=env, capture_output=True,
-                          timeout=300).returncode == 0
+    assert subprocess.run(command(straight), env=env, capture_output=True, timeout=300).returncode == 0
     for _ in range(2):  # killed twice, at different points of the run
-        proc = subprocess.Popen(command(killed), env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
+        proc = subprocess.Popen(command(killed), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         log = killed / "metrics.csv"
         start_rows = len(read_log(log)) if log.exists() else 0
         deadline = time.monotonic() + 120
@@ -302,8 +379,7 @@ def test_sigkilled_myomorph_train_resumes_to_the_uninterrupted_run(tmp_path):
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     assert not (killed / "result.json").exists()
-    assert subprocess.run(command(killed), env=env, capture_output=True,
-                          timeout=300).returncode == 0
+    assert subprocess.run(command(killed), env=env, capture_output=True, timeout=300).returncode == 0
     rows_a, rows_b = read_log(straight / "metrics.csv"), read_log(killed / "metrics.csv")
     assert len(rows_a) == 6 and _reproducible(rows_a) == _reproducible(rows_b)
     _assert_same_state(_weights(straight), _weights(killed))

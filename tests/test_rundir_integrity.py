@@ -72,8 +72,11 @@ def test_report_flags_runs_whose_metrics_are_not_contiguous(tmp_path):
     assert problems[ok.name] is None
     assert "generation" in problems[bad.name] and "missing" in problems[bad.name]
     page = report(res.dir).read_text()
-    assert "not contiguous" in page and bad.name in page and ok.name not in page.split(
-        "not contiguous")[1].split("\n\n")[0]
+    assert (
+        "not contiguous" in page
+        and bad.name in page
+        and ok.name not in page.split("not contiguous")[1].split("\n\n")[0]
+    )
 
 
 TWO = """
@@ -123,8 +126,7 @@ def test_an_unwritable_run_directory_does_not_abort_the_sweep(tmp_path, backend,
     assert not list(blocked.iterdir())
 
 
-def test_failing_writes_of_a_run_are_recorded_in_the_sweep_and_the_sweep_goes_on(
-        tmp_path, monkeypatch, capsys):
+def test_failing_writes_of_a_run_are_recorded_in_the_sweep_and_the_sweep_goes_on(tmp_path, monkeypatch, capsys):
     from myomorph.experiments import load_spec
     from myomorph.rundir import store as rstore
 
@@ -143,8 +145,7 @@ def test_failing_writes_of_a_run_are_recorded_in_the_sweep_and_the_sweep_goes_on
     status = {r.run_id: r.status for r in res.runs}
     assert status[blocked_id] == "failed" and list(status.values()).count("done") == 1
     assert "No space left" in capsys.readouterr().err
-    assert [e["run_id"] for e in read_events(res.dir) if e["event"] == "run_unwritable"] == [
-        blocked_id]
+    assert [e["run_id"] for e in read_events(res.dir) if e["event"] == "run_unwritable"] == [blocked_id]
 
 
 def test_a_failed_atomic_write_leaves_no_temporary_file(tmp_path, monkeypatch):
@@ -184,8 +185,7 @@ def test_a_truncated_checkpoint_names_the_file_and_the_way_out(tmp_path):
     assert res.runs[0].status == "failed"
     assert "checkpoint.pkl" in error and "truncated or corrupt" in error
     assert f"--restart-run {run_dir.name}" in error
-    again = run_spec(spec, tmp_path / "out", backend="serial", log=None,
-                     restart_runs=[run_dir.name])
+    again = run_spec(spec, tmp_path / "out", backend="serial", log=None, restart_runs=[run_dir.name])
     assert again.ok and (run_dir / "result.json").read_text() == good
 
 
@@ -212,8 +212,7 @@ def test_a_corrupt_run_record_names_the_file(tmp_path, name):
         return
     assert res.runs[0].status == "failed"
     assert name in res.runs[0].error and "--restart-run" in res.runs[0].error
-    assert run_spec(spec, tmp_path / "out", backend="serial", log=None,
-                    restart_runs=[run_dir.name]).ok
+    assert run_spec(spec, tmp_path / "out", backend="serial", log=None, restart_runs=[run_dir.name]).ok
 
 
 def test_a_corrupt_sweep_json_names_the_file_in_the_report(tmp_path):
@@ -223,6 +222,7 @@ def test_a_corrupt_sweep_json_names_the_file_in_the_report(tmp_path):
     (run_dir.parent / "sweep.json").write_text("[1, 2")
     with pytest.raises(ValueError, match="sweep.json.*corrupt"):
         from myomorph.report import report
+
         report(run_dir.parent)
     assert main(["report", str(run_dir.parent)]) == 2
 
@@ -230,13 +230,37 @@ def test_a_corrupt_sweep_json_names_the_file_in_the_report(tmp_path):
 def test_a_truncated_mpo_checkpoint_names_the_file(tmp_path):
     from myomorph.rl import MPOConfig, train
 
-    tiny = dict(parallel=1, sequential=1, actor_sizes=[8], critic_sizes=[8],
-                steps_before_batches=50, steps_between_batches=50, batch_iterations=1,
-                batch_size=8, buffer_size=1000, num_samples=2, critic_num_samples=2)
-    train("Pendulum-v1", MPOConfig.from_dict(tiny), steps=100, out_dir=tmp_path,
-          test_episodes=0, epoch_steps=100, verbose=False)
+    tiny = dict(
+        parallel=1,
+        sequential=1,
+        actor_sizes=[8],
+        critic_sizes=[8],
+        steps_before_batches=50,
+        steps_between_batches=50,
+        batch_iterations=1,
+        batch_size=8,
+        buffer_size=1000,
+        num_samples=2,
+        critic_num_samples=2,
+    )
+    train(
+        "Pendulum-v1",
+        MPOConfig.from_dict(tiny),
+        steps=100,
+        out_dir=tmp_path,
+        test_episodes=0,
+        epoch_steps=100,
+        verbose=False,
+    )
     ckpt = tmp_path / "checkpoint.pkl"
     ckpt.write_bytes(ckpt.read_bytes()[:-50])
     with pytest.raises(ValueError, match="checkpoint.pkl.*truncated or corrupt"):
-        train("Pendulum-v1", MPOConfig.from_dict(tiny), steps=200, out_dir=tmp_path,
-              test_episodes=0, epoch_steps=100, verbose=False)
+        train(
+            "Pendulum-v1",
+            MPOConfig.from_dict(tiny),
+            steps=200,
+            out_dir=tmp_path,
+            test_episodes=0,
+            epoch_steps=100,
+            verbose=False,
+        )

@@ -33,10 +33,14 @@ SCRIPT = textwrap.dedent("""
 
 def test_video_of_a_falling_biped(tmp_path):
     src = os.path.dirname(os.path.dirname(myomorph.__file__))  # this checkout's src/, not an installed copy
-    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"),
-               PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path / "video")], capture_output=True,
-                          text=True, env=env, timeout=300)
+    env = dict(
+        os.environ,
+        MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"),
+        PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]),
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(tmp_path / "video")], capture_output=True, text=True, env=env, timeout=300
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     if proc.stdout.startswith("SKIP"):
         pytest.skip(proc.stdout)

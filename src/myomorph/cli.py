@@ -1,8 +1,8 @@
 """The ``myomorph`` command line.
 
-    myomorph envs                                   the registered envs as a table
-    myomorph rollout ENV_ID --policy random|zero    roll a policy out, print returns and a summary
-    myomorph step-response --out DIR                each morphology's step response (PNG + table)
+myomorph envs                                   the registered envs as a table
+myomorph rollout ENV_ID --policy random|zero    roll a policy out, print returns and a summary
+myomorph step-response --out DIR                each morphology's step response (PNG + table)
 """
 
 from __future__ import annotations
@@ -26,9 +26,15 @@ def _cmd_envs(args: argparse.Namespace) -> int:
         for morph in entry.morphologies:
             env = gym.make(env_id(task, morph))
             u = env.unwrapped
-            rows.append((env_id(task, morph), str(u.observation_space.shape[0]),
-                         f"{u.action_space.shape[0]} in [{u.action_space.low[0]:g}, {u.action_space.high[0]:g}]",
-                         f"{u.dt:g}", str(entry.max_episode_steps)))
+            rows.append(
+                (
+                    env_id(task, morph),
+                    str(u.observation_space.shape[0]),
+                    f"{u.action_space.shape[0]} in [{u.action_space.low[0]:g}, {u.action_space.high[0]:g}]",
+                    f"{u.dt:g}",
+                    str(entry.max_episode_steps),
+                )
+            )
             env.close()
     header = ("id", "obs", "action", "dt [s]", "max steps")
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
@@ -64,9 +70,11 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     if ep_len:
         print(f"unfinished episode: return {ep_return:.3f} over {ep_len} steps")
     rets = np.array([r[0] for r in returns]) if returns else np.array([ep_return])
-    print(f"summary: env {args.env_id}, policy {args.policy}, seed {args.seed}, {args.steps} steps, "
-          f"{len(returns)} finished episodes, mean return {rets.mean():.3f} +- {rets.std():.3f}, "
-          f"diverged {diverged}, {args.steps / elapsed:.0f} steps/s")
+    print(
+        f"summary: env {args.env_id}, policy {args.policy}, seed {args.seed}, {args.steps} steps, "
+        f"{len(returns)} finished episodes, mean return {rets.mean():.3f} +- {rets.std():.3f}, "
+        f"diverged {diverged}, {args.steps / elapsed:.0f} steps/s"
+    )
     return 0
 
 

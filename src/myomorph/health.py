@@ -67,7 +67,9 @@ class StateBounds:
         out = ~((qpos >= self.low) & (qpos <= self.high))
         if out.any():
             k = int(np.argmax(out))
-            return f"state out of bounds: {self.names[k]} at {qpos[k]:.4g} (healthy {self.low[k]:.4g}..{self.high[k]:.4g})"
+            return (
+                f"state out of bounds: {self.names[k]} at {qpos[k]:.4g} (healthy {self.low[k]:.4g}..{self.high[k]:.4g})"
+            )
         k = int(np.argmax(~(np.abs(qvel) <= MAX_VELOCITY)))
         return f"state out of bounds: velocity of dof {k} at {qvel[k]:.4g} (healthy |v| <= {MAX_VELOCITY:g})"
 

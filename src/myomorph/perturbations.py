@@ -77,7 +77,7 @@ class AddedMass:
         else:
             i1 = rot @ np.diag(body.inertia) @ rot.T  # in the body frame
         m2, c2 = float(self.mass), np.asarray(self.pos, dtype=float)
-        i2 = np.eye(3) * 0.4 * m2 * self.radius ** 2  # the sphere about its own centre
+        i2 = np.eye(3) * 0.4 * m2 * self.radius**2  # the sphere about its own centre
         mass = m1 + m2
         com = (m1 * c1 + m2 * c2) / mass
 
@@ -166,7 +166,9 @@ class ChaoticLoad:
         cable.wrap_site("chaotic_load_site")
 
 
-def dynamic_load(mass: float = 1.5, body: str = "forearm", pos: tuple[float, float, float] = (0.5, 0.0, 0.0)) -> AddedMass:
+def dynamic_load(
+    mass: float = 1.5, body: str = "forearm", pos: tuple[float, float, float] = (0.5, 0.0, 0.0)
+) -> AddedMass:
     """The paper's "dynamic load": extra mass at the hand (default +1.5 kg at the arm's tip)."""
     return AddedMass(body, mass, pos)
 
@@ -222,8 +224,10 @@ class Perturbed(gym.Wrapper):
 
 
 _DOFS_OF = {
-    int(mujoco.mjtJoint.mjJNT_FREE): 6, int(mujoco.mjtJoint.mjJNT_BALL): 3,
-    int(mujoco.mjtJoint.mjJNT_SLIDE): 1, int(mujoco.mjtJoint.mjJNT_HINGE): 1,
+    int(mujoco.mjtJoint.mjJNT_FREE): 6,
+    int(mujoco.mjtJoint.mjJNT_BALL): 3,
+    int(mujoco.mjtJoint.mjJNT_SLIDE): 1,
+    int(mujoco.mjtJoint.mjJNT_HINGE): 1,
 }
 
 
@@ -276,12 +280,14 @@ class RandomForces:
         """The dof indices this perturbation pushes in ``model`` (controlled: the body's joints)."""
         names = [model.joint(j).name for j in range(model.njnt)]
         chosen: list[int] = []
-        for key in (self.joints if self.joints is not None else controlled):
+        for key in self.joints if self.joints is not None else controlled:
             hits = [j for j, n in enumerate(names) if n == key] or [
-                j for j, n in enumerate(names) if n in controlled and n.startswith(key)]
+                j for j, n in enumerate(names) if n in controlled and n.startswith(key)
+            ]
             if not hits:
-                raise ValueError(f"RandomForces: the model has no joint {key!r} "
-                                 "and no controlled joint starting with it")
+                raise ValueError(
+                    f"RandomForces: the model has no joint {key!r} and no controlled joint starting with it"
+                )
             chosen += [j for j in hits if j not in chosen]
         if self.root:
             if not controlled:
@@ -291,8 +297,10 @@ class RandomForces:
                 body = model.body_parentid[body]
             roots = [j for j in range(model.njnt) if model.jnt_bodyid[j] == body and names[j] not in controlled]
             if not roots:
-                raise ValueError(f"RandomForces: root=True, but the root body {model.body(body).name!r} "
-                                 "has no uncontrolled joints (it is fixed to the world)")
+                raise ValueError(
+                    f"RandomForces: root=True, but the root body {model.body(body).name!r} "
+                    "has no uncontrolled joints (it is fixed to the world)"
+                )
             chosen += [j for j in roots if j not in chosen]
         out = []
         for j in chosen:

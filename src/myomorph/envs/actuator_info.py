@@ -87,6 +87,19 @@ def _filled(name: str):
 
 
 # every reading method computes the arrays first, then behaves as the dict's own
-for _name in ("__getitem__", "__iter__", "__len__", "__contains__", "__eq__", "__ne__", "__repr__",
-              "__or__", "__ror__", "keys", "values", "items", "get"):
+for _name in (
+    "__getitem__",
+    "__iter__",
+    "__len__",
+    "__contains__",
+    "__eq__",
+    "__ne__",
+    "__repr__",
+    "__or__",
+    "__ror__",
+    "keys",
+    "values",
+    "items",
+    "get",
+):
     setattr(ActuatorInfo, _name, _filled(_name))

@@ -79,9 +79,15 @@ class MorphologyEnv(gym.Env):
         render_mode: str | None = None,
     ) -> None:
         self._init_args = dict(
-            body=body, morphology=morphology, task=task, morphology_kwargs=morphology_kwargs,
-            timestep=timestep, frame_skip=frame_skip, divergence_penalty=divergence_penalty,
-            perturbations=tuple(perturbations), render_mode=render_mode,
+            body=body,
+            morphology=morphology,
+            task=task,
+            morphology_kwargs=morphology_kwargs,
+            timestep=timestep,
+            frame_skip=frame_skip,
+            divergence_penalty=divergence_penalty,
+            perturbations=tuple(perturbations),
+            render_mode=render_mode,
         )
         if isinstance(morphology, str):
             morphology = make_morphology(morphology, **(morphology_kwargs or {}))
@@ -137,8 +143,10 @@ class MorphologyEnv(gym.Env):
 
         self._health = HealthMonitor(self.model)
         # lazy where it pays: the muscles' five arrays (a one-array dict is cheaper built)
-        self._lazy_actuator = (type(morphology).joint_torque is Morphology.joint_torque
-                               and type(morphology).actuator_info is not Morphology.actuator_info)
+        self._lazy_actuator = (
+            type(morphology).joint_torque is Morphology.joint_torque
+            and type(morphology).actuator_info is not Morphology.actuator_info
+        )
         self._diverged = False
         self._last_obs = np.zeros(start)
         self._last_distance = float("nan")
@@ -232,27 +240,29 @@ class MorphologyEnv(gym.Env):
             raise ValueError(f"action must be real, got a complex array: {action}")
         control = np.asarray(action, dtype=np.float64)
         if control.shape != self._low.shape:
-            raise ValueError(
-                f"action has shape {control.shape}, but {self.morphology.name} expects {self._low.shape}"
-            )
+            raise ValueError(f"action has shape {control.shape}, but {self.morphology.name} expects {self._low.shape}")
         if not np.isfinite(control).all():
             raise ValueError(f"action contains NaN or inf: {control}")
         return np.minimum(np.maximum(control, self._low), self._high)  # np.clip is slower
 
     def _observe(self) -> np.ndarray:
         data = self.data
-        obs = np.concatenate([
-            data.qpos[self._joint_index[0]], data.qvel[self._joint_index[1]],
-            *self.morphology.observe(self.model, data),
-            *self.task.observe(self.model, data),
-        ])
+        obs = np.concatenate(
+            [
+                data.qpos[self._joint_index[0]],
+                data.qvel[self._joint_index[1]],
+                *self.morphology.observe(self.model, data),
+                *self.task.observe(self.model, data),
+            ]
+        )
         self._last_obs = obs
         return obs
 
     def _info(self, terms: dict[str, float], task_info: dict[str, Any], obs: np.ndarray) -> dict[str, Any]:
         if self._lazy_actuator:
-            actuator = _make_actuator_info((self.morphology, self.model, self.data.qfrc_actuator.copy(),
-                                            obs[self._morph_slice]))
+            actuator = _make_actuator_info(
+                (self.morphology, self.model, self.data.qfrc_actuator.copy(), obs[self._morph_slice])
+            )
         else:
             actuator = self.morphology.actuator_info(self.model, self.data, obs[self._morph_slice])
         info = {"reward_terms": terms, **task_info, "diverged": False, "actuator": actuator}

@@ -71,7 +71,9 @@ class NativeBatch:
     def __init__(self, env, seed: int = 0, nthread: int | None = None) -> None:
         self.env = _unwrap(env)
         if self.env.morphology.python_step:
-            raise ValueError(f"morphology {self.env.morphology.name!r} steps in Python; use EnvLoop or ProcessPoolBatch")
+            raise ValueError(
+                f"morphology {self.env.morphology.name!r} steps in Python; use EnvLoop or ProcessPoolBatch"
+            )
         if self.env.timed_forces:
             raise ValueError("the env carries forces that act while stepping (HipForce); use EnvLoop")
         self._bounds = StateBounds(self.env.model)
@@ -85,7 +87,10 @@ class NativeBatch:
         for d in self._datas:
             mujoco.mj_copyData(d, model, self.env.data)
         self._pool = mj_rollout.Rollout(nthread=len(self._datas)) if len(self._datas) > 1 else None
-        sizes = [mujoco.mj_stateSize(model, int(bit)) for bit in (mujoco.mjtState.mjSTATE_TIME, mujoco.mjtState.mjSTATE_QPOS, mujoco.mjtState.mjSTATE_QVEL)]
+        sizes = [
+            mujoco.mj_stateSize(model, int(bit))
+            for bit in (mujoco.mjtState.mjSTATE_TIME, mujoco.mjtState.mjSTATE_QPOS, mujoco.mjtState.mjSTATE_QVEL)
+        ]
         self._qpos = slice(sizes[0], sizes[0] + sizes[1])
         self._qvel = slice(self._qpos.stop, self._qpos.stop + sizes[2])
 
@@ -209,8 +214,10 @@ class ProcessPoolBatch:
         n = len(chunks)
         parts = list(self._pool.map(_simulate_chunk, [self.env_args] * n, [self.seed] * n, chunks, [initial] * n))
         return Trajectories(
-            np.concatenate([p.qpos for p in parts]), np.concatenate([p.qvel for p in parts]),
-            np.concatenate([p.sensordata for p in parts]), np.concatenate([p.diverged for p in parts]),
+            np.concatenate([p.qpos for p in parts]),
+            np.concatenate([p.qvel for p in parts]),
+            np.concatenate([p.sensordata for p in parts]),
+            np.concatenate([p.diverged for p in parts]),
             parts[0].dt,
         )
 

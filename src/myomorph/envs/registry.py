@@ -62,7 +62,10 @@ def make_env(task: str, morphology: str, task_kwargs: dict[str, Any] | None = No
     except TypeError as err:
         raise ValueError(f"task {task!r}: {err}") from None
     task_obj.name = task
-    morph_kwargs = {**entry.morphology_defaults.get(morphology, {}), **(env_kwargs.pop("morphology_kwargs", None) or {})}
+    morph_kwargs = {
+        **entry.morphology_defaults.get(morphology, {}),
+        **(env_kwargs.pop("morphology_kwargs", None) or {}),
+    }
     override = entry.morphology_overrides.get(morphology)
     if override is None or isinstance(override, str):
         name = morphology if override is None else override
@@ -116,6 +119,8 @@ def agent_preset(task: str, morphology: str, preset: str) -> dict[str, Any]:
     if preset not in presets:
         raise ValueError(f"task {task!r} has no agent preset {preset!r}; known: {sorted(presets) or 'none'}")
     if morphology not in presets[preset]:
-        raise ValueError(f"agent preset {preset!r} of task {task!r} has no settings for morphology "
-                         f"{morphology!r}; known: {sorted(presets[preset])}")
+        raise ValueError(
+            f"agent preset {preset!r} of task {task!r} has no settings for morphology "
+            f"{morphology!r}; known: {sorted(presets[preset])}"
+        )
     return dict(presets[preset][morphology])

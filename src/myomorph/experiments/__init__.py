@@ -17,7 +17,22 @@ from .runner import RunStatus, SweepResult, execute_run, run_spec
 from .spec import RunSpec, Spec, SpecError, available_specs, load_spec, parse_spec
 
 __all__ = [
-    "LAZY_LEARNERS", "LEARNERS", "LearnerError", "RunContext", "RunSpec", "RunStatus", "Spec", "SpecError",
-    "SweepResult", "available_specs", "execute_run", "get_learner", "known_learners",
-    "learner", "load_spec", "parse_spec", "register_learner", "run_spec",
+    "LAZY_LEARNERS",
+    "LEARNERS",
+    "LearnerError",
+    "RunContext",
+    "RunSpec",
+    "RunStatus",
+    "Spec",
+    "SpecError",
+    "SweepResult",
+    "available_specs",
+    "execute_run",
+    "get_learner",
+    "known_learners",
+    "learner",
+    "load_spec",
+    "parse_spec",
+    "register_learner",
+    "run_spec",
 ]

@@ -110,8 +110,11 @@ class ProcessBackend:
     def run(self, fn: Callable, tasks: Sequence[tuple]) -> Iterator[tuple[tuple, Any]]:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(
-                max_workers=min(self.workers, max(1, len(tasks))), mp_context=get_context("spawn"),
-                initializer=_worker_init, initargs=(os.getpid(),))
+                max_workers=min(self.workers, max(1, len(tasks))),
+                mp_context=get_context("spawn"),
+                initializer=_worker_init,
+                initargs=(os.getpid(),),
+            )
         futures = {self._pool.submit(_call_in_worker, fn, *task): task for task in tasks}
         broken = False
         while futures:
@@ -155,8 +158,10 @@ def check_reachable(address: str, timeout: float = RAY_CONNECT_TIMEOUT) -> None:
     try:
         socket.create_connection((host, int(port)), timeout=timeout).close()
     except OSError as err:
-        raise BackendError(f"ray: no Ray cluster answers at {address!r} within {timeout:g} s ({err}); "
-                           "start one with `ray start --head` or check --address") from None
+        raise BackendError(
+            f"ray: no Ray cluster answers at {address!r} within {timeout:g} s ({err}); "
+            "start one with `ray start --head` or check --address"
+        ) from None
 
 
 class RayBackend:

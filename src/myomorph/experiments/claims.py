@@ -69,47 +69,166 @@ ABLATED = ("muscle", "muscle-no-fl", "muscle-const-r", "muscle-no-actdyn")  # th
 
 #: The arm's claims (issue 9); the Biped and FullBody issues add theirs.
 ARM_CLAIMS: tuple[Claim, ...] = (
-    Claim("MPC (ours, issue 9): on the nominal plant MPC is never worse than its warm-start plan "
-          "(mpc_cost - open-loop cost <= 0, muscle and torque)",
-          "fig7_mpc", "at_most_zero", M, (T,), metric="mpc_minus_open_loop", where={"load_mass": 0.0}),
-    Claim("MPC (ours, issue 9): under the unknown 1 kg load MPC beats the plan run open loop "
-          "(mpc_cost - open-loop cost < 0, muscle and torque)",
-          "fig7_mpc", "below_zero", M, (T,), metric="mpc_minus_open_loop", where={"load_mass": 1.0}),
-    Claim("Smooth reaching (OC): the muscle arm reaches a lower cost than the torque arm at c = 0.3 s",
-          "fig3_oc", "less", M, (T,), where={**SMOOTH, "c": 0.3}),
-    Claim("Smooth reaching (OC): the muscle arm's cost varies less across control resolutions c",
-          "fig3_oc", "spread_less", M, (T,), where=SMOOTH, across="c"),
-    Claim("Smooth reaching (OC): the muscle arm is robust to CMA-ES's sigma (varies less across sigma)",
-          "fig5_sigma", "spread_less", M, (T,), where={"c": 0.3}, across="sigma"),
-    Claim("Smooth reaching (OC, c = 0.3 s): PD (learned gains) improves on torque",
-          "fig4_pd_oc", "less", {"morphology": "pd-gains"}, (T,)),
-    Claim("Smooth reaching (OC, c = 0.3 s): PD does not improve on the muscle arm",
-          "fig4_pd_oc", "not_worse", M, ({"morphology": "pd-gains"},)),
-    Claim("Precise reaching (RL): the muscle arm is more data-efficient (higher test return at the end)",
-          "fig3_rl_reaching", "less", M, (T,), metric="test_return_mean", where={"task": "ArmReachPrecise"},
-          higher_is_better=True, rl=True),
-    Claim("Fast reaching (RL): the torque arm is similar or better",
-          "fig3_rl_reaching", "not_worse", T, (M,), metric="test_return_mean", where={"task": "ArmReachFast"},
-          higher_is_better=True, rl=True),
-    Claim("Ball serve (OC, c = 0.3 s): the torque arm is similar or better",
-          "fig3_oc", "not_worse", T, (M,), where={**BALL, "c": 0.3}),
-    Claim("MPC (nominal plant): muscle MPC's final cost varies less across t_pred than torque MPC's",
-          "fig7_mpc", "spread_less", M, (T,), metric="mpc_cost", where={"load_mass": 0.0}, across="t_pred"),
-    Claim("MPC (unknown 1 kg load): muscle MPC's final cost varies less across t_pred",
-          "fig7_mpc", "spread_less", M, (T,), metric="mpc_cost", where={"load_mass": 1.0}, across="t_pred"),
-    Claim("MPC under unknown loads 1-5 kg: muscle MPC's final cost varies less across the load",
-          "fig13_mpc_loads", "spread_less", M, (T,), metric="mpc_cost", across="load_mass"),
-    Claim("Robustness (RL): under the chaotic load the muscle policy's test return is higher",
-          "fig8_robustness", "less", M, (T,), metric="test_return_mean", higher_is_better=True, rl=True),
-    Claim("Ablation (OC, c = 0.3 s): removing force-velocity hurts most",
-          "fig11_ablations", "worst", {"morphology": "muscle-no-fv"},
-          tuple({"morphology": m} for m in ABLATED), where={"c": 0.3}),
-    *(Claim(f"Jerk-weight sensitivity (ours): at w_jerk = {w:g} the muscle arm still beats the torque arm "
+    Claim(
+        "MPC (ours, issue 9): on the nominal plant MPC is never worse than its warm-start plan "
+        "(mpc_cost - open-loop cost <= 0, muscle and torque)",
+        "fig7_mpc",
+        "at_most_zero",
+        M,
+        (T,),
+        metric="mpc_minus_open_loop",
+        where={"load_mass": 0.0},
+    ),
+    Claim(
+        "MPC (ours, issue 9): under the unknown 1 kg load MPC beats the plan run open loop "
+        "(mpc_cost - open-loop cost < 0, muscle and torque)",
+        "fig7_mpc",
+        "below_zero",
+        M,
+        (T,),
+        metric="mpc_minus_open_loop",
+        where={"load_mass": 1.0},
+    ),
+    Claim(
+        "Smooth reaching (OC): the muscle arm reaches a lower cost than the torque arm at c = 0.3 s",
+        "fig3_oc",
+        "less",
+        M,
+        (T,),
+        where={**SMOOTH, "c": 0.3},
+    ),
+    Claim(
+        "Smooth reaching (OC): the muscle arm's cost varies less across control resolutions c",
+        "fig3_oc",
+        "spread_less",
+        M,
+        (T,),
+        where=SMOOTH,
+        across="c",
+    ),
+    Claim(
+        "Smooth reaching (OC): the muscle arm is robust to CMA-ES's sigma (varies less across sigma)",
+        "fig5_sigma",
+        "spread_less",
+        M,
+        (T,),
+        where={"c": 0.3},
+        across="sigma",
+    ),
+    Claim(
+        "Smooth reaching (OC, c = 0.3 s): PD (learned gains) improves on torque",
+        "fig4_pd_oc",
+        "less",
+        {"morphology": "pd-gains"},
+        (T,),
+    ),
+    Claim(
+        "Smooth reaching (OC, c = 0.3 s): PD does not improve on the muscle arm",
+        "fig4_pd_oc",
+        "not_worse",
+        M,
+        ({"morphology": "pd-gains"},),
+    ),
+    Claim(
+        "Precise reaching (RL): the muscle arm is more data-efficient (higher test return at the end)",
+        "fig3_rl_reaching",
+        "less",
+        M,
+        (T,),
+        metric="test_return_mean",
+        where={"task": "ArmReachPrecise"},
+        higher_is_better=True,
+        rl=True,
+    ),
+    Claim(
+        "Fast reaching (RL): the torque arm is similar or better",
+        "fig3_rl_reaching",
+        "not_worse",
+        T,
+        (M,),
+        metric="test_return_mean",
+        where={"task": "ArmReachFast"},
+        higher_is_better=True,
+        rl=True,
+    ),
+    Claim(
+        "Ball serve (OC, c = 0.3 s): the torque arm is similar or better",
+        "fig3_oc",
+        "not_worse",
+        T,
+        (M,),
+        where={**BALL, "c": 0.3},
+    ),
+    Claim(
+        "MPC (nominal plant): muscle MPC's final cost varies less across t_pred than torque MPC's",
+        "fig7_mpc",
+        "spread_less",
+        M,
+        (T,),
+        metric="mpc_cost",
+        where={"load_mass": 0.0},
+        across="t_pred",
+    ),
+    Claim(
+        "MPC (unknown 1 kg load): muscle MPC's final cost varies less across t_pred",
+        "fig7_mpc",
+        "spread_less",
+        M,
+        (T,),
+        metric="mpc_cost",
+        where={"load_mass": 1.0},
+        across="t_pred",
+    ),
+    Claim(
+        "MPC under unknown loads 1-5 kg: muscle MPC's final cost varies less across the load",
+        "fig13_mpc_loads",
+        "spread_less",
+        M,
+        (T,),
+        metric="mpc_cost",
+        across="load_mass",
+    ),
+    Claim(
+        "Robustness (RL): under the chaotic load the muscle policy's test return is higher",
+        "fig8_robustness",
+        "less",
+        M,
+        (T,),
+        metric="test_return_mean",
+        higher_is_better=True,
+        rl=True,
+    ),
+    Claim(
+        "Ablation (OC, c = 0.3 s): removing force-velocity hurts most",
+        "fig11_ablations",
+        "worst",
+        {"morphology": "muscle-no-fv"},
+        tuple({"morphology": m} for m in ABLATED),
+        where={"c": 0.3},
+    ),
+    *(
+        Claim(
+            f"Jerk-weight sensitivity (ours): at w_jerk = {w:g} the muscle arm still beats the torque arm "
             "in smooth reaching (c = 0.3 s)",
-            "jerk_weight", "less", M, (T,), where={"task_kwargs": {"w_jerk": w}}) for w in (1e-7, 1e-6, 1e-5)),
-    Claim("Time-step ablation (RL): the muscle arm keeps its advantage at the 5 ms physics step",
-          "timestep_ablation", "less", M, (T,), metric="test_return_mean",
-          where={"env_kwargs": {"timestep": 0.005, "frame_skip": 2}}, higher_is_better=True, rl=True),
+            "jerk_weight",
+            "less",
+            M,
+            (T,),
+            where={"task_kwargs": {"w_jerk": w}},
+        )
+        for w in (1e-7, 1e-6, 1e-5)
+    ),
+    Claim(
+        "Time-step ablation (RL): the muscle arm keeps its advantage at the 5 ms physics step",
+        "timestep_ablation",
+        "less",
+        M,
+        (T,),
+        metric="test_return_mean",
+        where={"env_kwargs": {"timestep": 0.005, "frame_skip": 2}},
+        higher_is_better=True,
+        rl=True,
+    ),
 )
 
 
@@ -120,20 +239,53 @@ HOP, SQUAT, JUMP = {"task": "BipedHop"}, {"task": "FullBodySquat"}, {"task": "Fu
 #: compares the muscle sweep with a torque sweep generated from it (python -m
 #: myomorph.studies.hopping_fmax), which is not a shipped spec, so it is not a row here yet.
 BIPED_CLAIMS: tuple[Claim, ...] = (
-    Claim("Hopping (RL): the muscle Biped learns to hop with fewer steps (higher final test return)",
-          "fig3_rl_hopping", "less", M, (T,), metric="test_return_mean", higher_is_better=True),
+    Claim(
+        "Hopping (RL): the muscle Biped learns to hop with fewer steps (higher final test return)",
+        "fig3_rl_hopping",
+        "less",
+        M,
+        (T,),
+        metric="test_return_mean",
+        higher_is_better=True,
+    ),
 )
 
 #: The FullBody's claims (issue 11).
 FULL_BODY_CLAIMS: tuple[Claim, ...] = (
-    Claim("Squat (OC, c = 0.3 s): the muscle body reaches a lower cost than the torque body",
-          "fig3_oc_fullbody", "less", M, (T,), where={**SQUAT, "c": 0.3}),
-    Claim("Squat (OC): the muscle body's cost varies less across control resolutions c",
-          "fig3_oc_fullbody", "spread_less", M, (T,), where=SQUAT, across="c"),
-    Claim("Jump (OC, c = 0.3 s): the torque body jumps at least as high",
-          "fig3_oc_fullbody", "not_worse", T, (M,), where={**JUMP, "c": 0.3}),
-    Claim("MPC squat: muscle MPC's final cost varies less across the unknown hip forces",
-          "fig9_squat_mpc_force", "spread_less", M, (T,), metric="mpc_cost", across="hip_force"),
+    Claim(
+        "Squat (OC, c = 0.3 s): the muscle body reaches a lower cost than the torque body",
+        "fig3_oc_fullbody",
+        "less",
+        M,
+        (T,),
+        where={**SQUAT, "c": 0.3},
+    ),
+    Claim(
+        "Squat (OC): the muscle body's cost varies less across control resolutions c",
+        "fig3_oc_fullbody",
+        "spread_less",
+        M,
+        (T,),
+        where=SQUAT,
+        across="c",
+    ),
+    Claim(
+        "Jump (OC, c = 0.3 s): the torque body jumps at least as high",
+        "fig3_oc_fullbody",
+        "not_worse",
+        T,
+        (M,),
+        where={**JUMP, "c": 0.3},
+    ),
+    Claim(
+        "MPC squat: muscle MPC's final cost varies less across the unknown hip forces",
+        "fig9_squat_mpc_force",
+        "spread_less",
+        M,
+        (T,),
+        metric="mpc_cost",
+        across="hip_force",
+    ),
 )
 
 #: Every claim ``myomorph reproduce`` checks.
@@ -158,8 +310,10 @@ class Group:
     def text(self) -> str:
         if self.n == 0:
             return f"{self.label}: no runs"
-        return (f"{self.label}: IQM {_num(self.iqm)} [{_num(self.ci[0])}, {_num(self.ci[1])}], "
-                f"{_num(self.mean)} ± {_num(self.std)}, n = {self.n}")
+        return (
+            f"{self.label}: IQM {_num(self.iqm)} [{_num(self.ci[0])}, {_num(self.ci[1])}], "
+            f"{_num(self.mean)} ± {_num(self.std)}, n = {self.n}"
+        )
 
 
 @dataclass
@@ -268,14 +422,16 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
                 if v is not None:
                     by_seed.setdefault((r.seed, _strata_key(r.cell, fixed)), []).append(v)
             if len(values) < 2:
-                return ClaimResult(claim, budget, [], f"inconclusive (budget: one {claim.across} value)",
-                                   f"{len(members)} runs")
+                return ClaimResult(
+                    claim, budget, [], f"inconclusive (budget: one {claim.across} value)", f"{len(members)} runs"
+                )
             strata: dict[str, list[float]] = {}
             for (_seed, key), vals in by_seed.items():
                 if len(vals) == len(values):
                     strata.setdefault(key, []).append(float(np.std(vals)))
-            groups.append(group_stats(f"{_label(filt)} (std across {claim.across})",
-                                      [np.array(v) for v in strata.values()]))
+            groups.append(
+                group_stats(f"{_label(filt)} (std across {claim.across})", [np.array(v) for v in strata.values()])
+            )
         else:
             strata = {}
             for r in members:
@@ -303,7 +459,11 @@ def _rl_progress(runs, filters, solved_distance: float) -> tuple[bool, list[int]
             if col is not None and np.isfinite(col).any():
                 updates.append(int(col[np.isfinite(col)][-1]))
             for name, values in r.metrics.items():
-                if "distance" in name and np.isfinite(values).any() and values[np.isfinite(values)][-1] < solved_distance:
+                if (
+                    "distance" in name
+                    and np.isfinite(values).any()
+                    and values[np.isfinite(values)][-1] < solved_distance
+                ):
                     ok = True
         solved_groups += ok
     return solved_groups == len(filters), updates
@@ -312,8 +472,10 @@ def _rl_progress(runs, filters, solved_distance: float) -> tuple[bool, list[int]
 def claims_table(results: list[ClaimResult], link: Any = None) -> list[str]:
     """Markdown rows: claim | study (budget) | statistic | verdict. ``link(spec)`` gives a
     relative path to the study's report page (or None)."""
-    lines = ["| claim | study (budget) | statistic (IQM [95 % stratified bootstrap CI], mean ± std, n) | verdict |",
-             "|---|---|---|---|"]
+    lines = [
+        "| claim | study (budget) | statistic (IQM [95 % stratified bootstrap CI], mean ± std, n) | verdict |",
+        "|---|---|---|---|",
+    ]
     for r in results:
         study = f"{r.claim.spec} ({r.budget})"
         if link and link(r.claim.spec):
@@ -321,11 +483,24 @@ def claims_table(results: list[ClaimResult], link: Any = None) -> list[str]:
         stat = "; ".join(g.text() for g in r.groups) or "—"
         if r.note:
             stat += f" ({r.note})"
-        metric = r.claim.metric + (", higher is better" if r.claim.higher_is_better and r.claim.kind != "spread_less"
-                                   else ", lower is better")
+        metric = r.claim.metric + (
+            ", higher is better" if r.claim.higher_is_better and r.claim.kind != "spread_less" else ", lower is better"
+        )
         lines.append(f"| {r.claim.claim} | {study} | {metric}: {stat} | {r.verdict} |")
     return lines
 
 
-__all__ = ["ARM_CLAIMS", "BIPED_CLAIMS", "CLAIMS", "Claim", "FULL_BODY_CLAIMS", "ClaimResult", "Group", "KINDS", "claims_table", "evaluate", "group_stats",
-           "verdict"]
+__all__ = [
+    "ARM_CLAIMS",
+    "BIPED_CLAIMS",
+    "CLAIMS",
+    "Claim",
+    "FULL_BODY_CLAIMS",
+    "ClaimResult",
+    "Group",
+    "KINDS",
+    "claims_table",
+    "evaluate",
+    "group_stats",
+    "verdict",
+]

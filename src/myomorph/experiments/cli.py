@@ -34,10 +34,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
         return 2
     try:
-        result = run_spec(args.spec, Path(args.out), quick=args.quick, backend=args.backend,
-                          workers=args.workers, address=args.address,
-                          retry_failed=not args.skip_failed,
-                          restart_runs=args.restart_run or (), budget=args.budget)
+        result = run_spec(
+            args.spec,
+            Path(args.out),
+            quick=args.quick,
+            backend=args.backend,
+            workers=args.workers,
+            address=args.address,
+            retry_failed=not args.skip_failed,
+            restart_runs=args.restart_run or (),
+            budget=args.budget,
+        )
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -64,8 +71,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import reproduce
 
     try:
-        page = reproduce(Path(args.out), args.budget, specs=args.specs, backend=args.backend,
-                         workers=args.workers, address=args.address, run=not args.report_only)
+        page = reproduce(
+            Path(args.out),
+            args.budget,
+            specs=args.specs,
+            backend=args.backend,
+            workers=args.workers,
+            address=args.address,
+            run=not args.report_only,
+        )
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -79,52 +93,66 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 def add_cli(subparsers) -> None:
     """Add the ``run``, ``report`` and ``reproduce`` commands to an argparse subparsers object."""
     run = subparsers.add_parser(
-        "run", help="run (or resume) an experiment sweep",
+        "run",
+        help="run (or resume) an experiment sweep",
         description="Run every run of a spec that is not finished: finished runs are skipped, "
-                    "interrupted ones resume from their checkpoint, failed ones are retried "
-                    f"(unless --skip-failed). Shipped specs: {', '.join(available_specs())}.")
+        "interrupted ones resume from their checkpoint, failed ones are retried "
+        f"(unless --skip-failed). Shipped specs: {', '.join(available_specs())}.",
+    )
     run.add_argument("spec", help="a spec file (.toml) or the name of a shipped spec")
-    run.add_argument("--out", default="runs", metavar="DIR",
-                     help="output root; the sweep goes to DIR/<name>[-quick] (default: runs)")
+    run.add_argument(
+        "--out", default="runs", metavar="DIR", help="output root; the sweep goes to DIR/<name>[-quick] (default: runs)"
+    )
     run.add_argument("--quick", action="store_true", help="apply the spec's [quick] overrides (= --budget quick)")
-    run.add_argument("--budget", choices=BUDGETS, default=None,
-                     help="the spec's budget table: quick, medium or paper (default: paper; the "
-                          "sweep goes to DIR/<name>[-quick|-medium])")
-    run.add_argument("--backend", choices=BACKENDS, default="process",
-                     help="where runs execute (default: process)")
-    run.add_argument("--workers", type=int, default=None, metavar="N",
-                     help="parallel runs (default: all cores)")
-    run.add_argument("--address", default=None, metavar="ADDR",
-                     help="Ray cluster address (default: start a local cluster)")
-    run.add_argument("--skip-failed", action="store_true",
-                     help="leave previously failed runs failed instead of retrying them")
-    run.add_argument("--restart-run", action="append", metavar="ID",
-                     help="compute this run again from the start (its result, checkpoint and "
-                          "metrics are discarded); repeatable")
+    run.add_argument(
+        "--budget",
+        choices=BUDGETS,
+        default=None,
+        help="the spec's budget table: quick, medium or paper (default: paper; the "
+        "sweep goes to DIR/<name>[-quick|-medium])",
+    )
+    run.add_argument("--backend", choices=BACKENDS, default="process", help="where runs execute (default: process)")
+    run.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs (default: all cores)")
+    run.add_argument(
+        "--address", default=None, metavar="ADDR", help="Ray cluster address (default: start a local cluster)"
+    )
+    run.add_argument(
+        "--skip-failed", action="store_true", help="leave previously failed runs failed instead of retrying them"
+    )
+    run.add_argument(
+        "--restart-run",
+        action="append",
+        metavar="ID",
+        help="compute this run again from the start (its result, checkpoint and metrics are discarded); repeatable",
+    )
     run.set_defaults(func=_cmd_run)
 
-    rep = subparsers.add_parser("report", help="figures and report.md from a sweep directory",
-                                description="Read the run directories of a sweep (never "
-                                            "re-runs) and write figures and report.md.")
+    rep = subparsers.add_parser(
+        "report",
+        help="figures and report.md from a sweep directory",
+        description="Read the run directories of a sweep (never re-runs) and write figures and report.md.",
+    )
     rep.add_argument("dir", metavar="DIR", help="a sweep directory (OUT/<name>)")
-    rep.add_argument("--out", default=None, metavar="DIR",
-                     help="where to write the report (default: DIR/report)")
+    rep.add_argument("--out", default=None, metavar="DIR", help="where to write the report (default: DIR/report)")
     rep.set_defaults(func=_cmd_report)
 
     rp = subparsers.add_parser(
-        "reproduce", help="run every study spec at a budget and write the claims page",
+        "reproduce",
+        help="run every study spec at a budget and write the claims page",
         description="Run (or resume) every shipped study spec at the budget, report each sweep and "
-                    "write OUT/reproduce-<budget>.md: links to every figure and the claims table.")
-    rp.add_argument("--budget", choices=BUDGETS, default="quick",
-                    help="each spec's budget table (default: quick)")
+        "write OUT/reproduce-<budget>.md: links to every figure and the claims table.",
+    )
+    rp.add_argument("--budget", choices=BUDGETS, default="quick", help="each spec's budget table (default: quick)")
     rp.add_argument("--out", default="runs", metavar="DIR", help="output root (default: runs)")
     rp.add_argument("--backend", choices=BACKENDS, default="process", help="where runs execute")
     rp.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs")
     rp.add_argument("--address", default=None, metavar="ADDR", help="Ray cluster address")
-    rp.add_argument("--specs", nargs="+", default=None, metavar="SPEC",
-                    help="only these specs (default: every study spec)")
-    rp.add_argument("--report-only", action="store_true",
-                    help="compute nothing: report the sweeps in DIR and evaluate the claims")
+    rp.add_argument(
+        "--specs", nargs="+", default=None, metavar="SPEC", help="only these specs (default: every study spec)"
+    )
+    rp.add_argument(
+        "--report-only", action="store_true", help="compute nothing: report the sweeps in DIR and evaluate the claims"
+    )
     rp.set_defaults(func=_cmd_reproduce)
 
 

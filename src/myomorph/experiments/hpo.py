@@ -140,10 +140,19 @@ def parse_hpo(text: str, source: str = "<hpo>", quick: bool = False) -> HPOSpec:
             raise SpecError(f"{source}: [cem].{key}: expected a positive integer, got {cem[key]!r}")
     if cem["elite"] > cem["sets"]:
         raise SpecError(f"{source}: [cem].elite ({cem['elite']}) exceeds sets ({cem['sets']})")
-    return HPOSpec(name=data["name"], learner=data["learner"], seed=int(data.get("seed", 1)),
-                   score=data["score"], maximize=bool(data.get("maximize", True)), base=base,
-                   space=space, sets=cem["sets"], elite=cem["elite"], iterations=cem["iterations"],
-                   description=data.get("description", ""))
+    return HPOSpec(
+        name=data["name"],
+        learner=data["learner"],
+        seed=int(data.get("seed", 1)),
+        score=data["score"],
+        maximize=bool(data.get("maximize", True)),
+        base=base,
+        space=space,
+        sets=cem["sets"],
+        elite=cem["elite"],
+        iterations=cem["iterations"],
+        description=data.get("description", ""),
+    )
 
 
 def _cell(base: dict, values: dict[str, float]) -> dict:
@@ -158,8 +167,14 @@ def _cell(base: dict, values: dict[str, float]) -> dict:
     return cell
 
 
-def run_hpo(spec: HPOSpec, out: str | Path, backend: str = "process", workers: int | None = None,
-            address: str | None = None, log=print) -> dict:
+def run_hpo(
+    spec: HPOSpec,
+    out: str | Path,
+    backend: str = "process",
+    workers: int | None = None,
+    address: str | None = None,
+    log=print,
+) -> dict:
     """Run (or continue) a CEM search; returns the ``hpo.json`` record."""
     log = log or (lambda message: None)
     root = Path(out) / spec.name
@@ -179,9 +194,15 @@ def run_hpo(spec: HPOSpec, out: str | Path, backend: str = "process", workers: i
         rng = np.random.default_rng(np.random.SeedSequence([spec.seed, k]))
         before = cem.state()
         sets = cem.sample(spec.sets, rng)
-        sweep = Spec(name=f"iter{k:02d}", learner=spec.learner, seeds=(spec.seed,), base=base,
-                     cells=tuple(_cell(base, s) for s in sets), source=f"{spec.name} iteration {k}",
-                     text=f"# CEM iteration {k} of {spec.name}\n")
+        sweep = Spec(
+            name=f"iter{k:02d}",
+            learner=spec.learner,
+            seeds=(spec.seed,),
+            base=base,
+            cells=tuple(_cell(base, s) for s in sets),
+            source=f"{spec.name} iteration {k}",
+            text=f"# CEM iteration {k} of {spec.name}\n",
+        )
         result = run_spec(sweep, root, backend=backend, workers=workers, address=address, log=log)
         scores, run_ids = [], []
         for status in result.runs:
@@ -194,18 +215,26 @@ def run_hpo(spec: HPOSpec, out: str | Path, backend: str = "process", workers: i
                     value = sign * float(raw)
             scores.append(value)
         cem.refit(sets, scores, spec.elite)
-        record["iterations"].append({
-            "iteration": k, "distribution_before": before, "sets": sets, "run_ids": run_ids,
-            "scores": [s * sign if math.isfinite(s) else None for s in scores],
-            "distribution_after": cem.state(), "complete": True,
-        })
+        record["iterations"].append(
+            {
+                "iteration": k,
+                "distribution_before": before,
+                "sets": sets,
+                "run_ids": run_ids,
+                "scores": [s * sign if math.isfinite(s) else None for s in scores],
+                "distribution_after": cem.state(),
+                "complete": True,
+            }
+        )
         everything = [(s, p) for it in record["iterations"] for s, p in zip(it["scores"], it["sets"]) if s is not None]
         if everything:
             best_score, best_set = max(everything, key=lambda sp: sign * sp[0])
             record["best"] = {"score": best_score, "set": best_set}
         store.atomic_write_bytes(record_path, json.dumps(record, indent=1).encode())
-        log(f"{spec.name}: iteration {k + 1}/{spec.iterations} done; best {spec.score} so far "
-            f"{record.get('best', {}).get('score')}")
+        log(
+            f"{spec.name}: iteration {k + 1}/{spec.iterations} done; best {spec.score} so far "
+            f"{record.get('best', {}).get('score')}"
+        )
     return record
 
 

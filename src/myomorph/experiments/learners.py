@@ -50,8 +50,9 @@ class LearnerError(LookupError):
     """An unknown learner, or one whose module cannot be imported."""
 
 
-def learner(*, config: Any = None, defaults: dict | None = None,
-            report: dict | None = None) -> Callable[[Learner], Learner]:
+def learner(
+    *, config: Any = None, defaults: dict | None = None, report: dict | None = None
+) -> Callable[[Learner], Learner]:
     """Decorator: annotate a learner function with its config and report defaults (see the
     module docstring). It registers nothing: the name lives in :data:`LEARNERS`."""
     if config is not None and defaults is not None:
@@ -66,8 +67,9 @@ def learner(*, config: Any = None, defaults: dict | None = None,
     return decorate
 
 
-def register_learner(name: str, *, defaults: dict | None = None,
-                     report: dict | None = None) -> Callable[[Learner], Learner]:
+def register_learner(
+    name: str, *, defaults: dict | None = None, report: dict | None = None
+) -> Callable[[Learner], Learner]:
     """The former decorator: now :func:`learner` plus a check that ``LEARNERS[name]`` names
     this function (kept until the mpo adapter moves under ``experiments/adapters``)."""
     annotate = learner(defaults=defaults, report=report)
@@ -75,8 +77,10 @@ def register_learner(name: str, *, defaults: dict | None = None,
     def decorate(fn: Learner) -> Learner:
         where = f"{fn.__module__}:{fn.__qualname__}"
         if LEARNERS.get(name) != where:
-            raise LearnerError(f"learner {name!r}: add {name!r}: {where!r} to "
-                               "myomorph.experiments.learners.LEARNERS (the one learner table)")
+            raise LearnerError(
+                f"learner {name!r}: add {name!r}: {where!r} to "
+                "myomorph.experiments.learners.LEARNERS (the one learner table)"
+            )
         return annotate(fn)
 
     return decorate
@@ -92,14 +96,14 @@ def get_learner(name: str) -> Learner:
     ``LearnerError`` naming it if unavailable."""
     target = LEARNERS.get(name, name if ":" in name else None)
     if target is None:
-        raise LearnerError(f"unknown learner {name!r} (known: {', '.join(known_learners())}; "
-                           "or give 'module:function')")
+        raise LearnerError(
+            f"unknown learner {name!r} (known: {', '.join(known_learners())}; or give 'module:function')"
+        )
     module, _, attr = target.partition(":")
     try:
         mod = importlib.import_module(module)
     except Exception as exc:
-        raise LearnerError(f"learner {name!r}: cannot import {module!r} "
-                           f"({type(exc).__name__}: {exc})") from exc
+        raise LearnerError(f"learner {name!r}: cannot import {module!r} ({type(exc).__name__}: {exc})") from exc
     fn = getattr(mod, attr, None)
     if not callable(fn):
         raise LearnerError(f"learner {name!r}: {module!r} has no function {attr!r}")

@@ -74,11 +74,11 @@ def _describe(exc: BaseException) -> str:
 def _learner_of(record: dict):
     def call(config: dict, run: RunContext) -> dict:
         return get_learner(record["learner"])(config, run)
+
     return call
 
 
-def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str,
-                restart: bool = False) -> dict:
+def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str, restart: bool = False) -> dict:
     """Compute one run in this process (any backend calls this). Never raises an Exception.
 
     Returns ``{"run_id", "status": "done"|"failed"|"running"|"skipped", ...}``. The run
@@ -90,8 +90,7 @@ def execute_run(record: dict, sweep_dir: str, quick: bool, invocation: str,
     if not restart and store.has_result(run_dir):
         return {**out, "status": "skipped"}
     try:
-        done = run_in_dir(run_dir, record, _learner_of(record), quick=quick,
-                          invocation=invocation, restart=restart)
+        done = run_in_dir(run_dir, record, _learner_of(record), quick=quick, invocation=invocation, restart=restart)
     except RunLocked:
         return {**out, "status": "running"}
     except Exception as exc:  # recorded in error.json and events.jsonl by run_in_dir
@@ -114,8 +113,7 @@ def _started_here(run_dir: Path, invocation: str, wait_s: float = 10.0) -> bool:
     while store.is_locked(run_dir) and time.monotonic() < deadline:
         time.sleep(0.02)
     events = store.read_events(run_dir)
-    return bool(events) and events[-1]["event"] in ("start", "resume") \
-        and events[-1].get("invocation") == invocation
+    return bool(events) and events[-1]["event"] in ("start", "resume") and events[-1].get("invocation") == invocation
 
 
 def sweep_statuses(runs: list[RunSpec], sweep_dir: Path) -> list[RunStatus]:
@@ -134,22 +132,41 @@ def sweep_statuses(runs: list[RunSpec], sweep_dir: Path) -> list[RunStatus]:
     return out
 
 
-def _write_sweep(spec: Spec, sweep_dir: Path, quick: bool, runs: list[RunSpec],
-                 report: dict, budget: str | None = None,
-                 unwritable: dict[str, str] | None = None) -> SweepResult:
+def _write_sweep(
+    spec: Spec,
+    sweep_dir: Path,
+    quick: bool,
+    runs: list[RunSpec],
+    report: dict,
+    budget: str | None = None,
+    unwritable: dict[str, str] | None = None,
+) -> SweepResult:
     budget = resolve_budget(quick, budget)
     statuses = sweep_statuses(runs, sweep_dir)
     for st in statuses:  # failures their own directories could not record
         if unwritable and st.run_id in unwritable and st.status != "done":
             st.status, st.error = "failed", unwritable[st.run_id]
     result = SweepResult(spec.sweep_name(budget=budget), sweep_dir, quick, statuses)
-    store.atomic_write_json(sweep_dir / "sweep.json", {
-        "name": result.name, "spec": spec.name, "description": spec.description,
-        "learner": spec.learner, "quick": quick, "budget": budget, "axes": list(spec.grid),
-        "spec_sha256": hashlib.sha256(spec.text.encode()).hexdigest(), "updated": time.time(),
-        "report": report, "counts": result.counts,
-        "runs": [{"run_id": r.run_id, "cell": r.cell, "seed": r.seed, "status": r.status,
-                  "error": r.error} for r in result.runs]})
+    store.atomic_write_json(
+        sweep_dir / "sweep.json",
+        {
+            "name": result.name,
+            "spec": spec.name,
+            "description": spec.description,
+            "learner": spec.learner,
+            "quick": quick,
+            "budget": budget,
+            "axes": list(spec.grid),
+            "spec_sha256": hashlib.sha256(spec.text.encode()).hexdigest(),
+            "updated": time.time(),
+            "report": report,
+            "counts": result.counts,
+            "runs": [
+                {"run_id": r.run_id, "cell": r.cell, "seed": r.seed, "status": r.status, "error": r.error}
+                for r in result.runs
+            ],
+        },
+    )
     return result
 
 
@@ -165,19 +182,25 @@ def _record_driver_error(run_dir: Path, exc: BaseException, invocation: str) -> 
     return out
 
 
-def _record_in_sweep(sweep_dir: Path, outcome: dict, invocation: str,
-                     log: Callable[[str], None]) -> str:
+def _record_in_sweep(sweep_dir: Path, outcome: dict, invocation: str, log: Callable[[str], None]) -> str:
     """A run failed and its directory cannot be written: record it in the sweep's events."""
     why = f"{outcome['error']}; {outcome[UNRECORDED]}"
     where = sweep_dir / store.EVENTS
     try:
-        store.append_event(sweep_dir, "run_unwritable", run_id=outcome["run_id"],
-                           invocation=invocation, error=outcome["error"],
-                           reason=outcome[UNRECORDED])
+        store.append_event(
+            sweep_dir,
+            "run_unwritable",
+            run_id=outcome["run_id"],
+            invocation=invocation,
+            error=outcome["error"],
+            reason=outcome[UNRECORDED],
+        )
     except OSError as exc:
         where = f"nowhere on disk ({_describe(exc)})"
-    log(f"warning: run {outcome['run_id']} failed and its directory cannot be written "
-        f"({outcome[UNRECORDED]}); recorded in {where}; the sweep goes on")
+    log(
+        f"warning: run {outcome['run_id']} failed and its directory cannot be written "
+        f"({outcome[UNRECORDED]}); recorded in {where}; the sweep goes on"
+    )
     return why
 
 
@@ -185,10 +208,19 @@ def _log_to_stderr(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
-             backend: str = "process", workers: int | None = None, address: str | None = None,
-             *, retry_failed: bool = True, log: Callable[[str], None] | None = _log_to_stderr,
-             restart_runs: list[str] | tuple[str, ...] = (), budget: str | None = None) -> SweepResult:
+def run_spec(
+    spec: str | Path | Spec,
+    out: str | Path,
+    quick: bool = False,
+    backend: str = "process",
+    workers: int | None = None,
+    address: str | None = None,
+    *,
+    retry_failed: bool = True,
+    log: Callable[[str], None] | None = _log_to_stderr,
+    restart_runs: list[str] | tuple[str, ...] = (),
+    budget: str | None = None,
+) -> SweepResult:
     """Run (or continue) a sweep into ``OUT/<spec name>[-quick|-medium]/`` and return its status.
 
     Args:
@@ -209,8 +241,7 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be a positive int or None, got {workers!r}")
     log = log or (lambda msg: None)
     spec = load_spec(spec)
@@ -225,19 +256,21 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
     restart = set(restart_runs)
     unknown = sorted(restart - set(by_id))
     if unknown:
-        raise ValueError(f"--restart-run: no run {', '.join(unknown)} in {spec.sweep_name(budget=budget)}"
-                         f" (its runs: {', '.join(sorted(by_id))})")
+        raise ValueError(
+            f"--restart-run: no run {', '.join(unknown)} in {spec.sweep_name(budget=budget)}"
+            f" (its runs: {', '.join(sorted(by_id))})"
+        )
     skip = {"done", "running"} | (set() if retry_failed else {"failed"})
     statuses = sweep_statuses(runs, sweep_dir)
     todo = [st for st in statuses if st.status not in skip or st.run_id in restart]
-    found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses)
-                      .counts.items() if n)
-    log(f"{spec.sweep_name(budget=budget)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
-        f"skipped, {len(todo)} to compute on {backend} -> {sweep_dir}")
+    found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses).counts.items() if n)
+    log(
+        f"{spec.sweep_name(budget=budget)}: {len(runs)} runs ({found}); {len(runs) - len(todo)} "
+        f"skipped, {len(todo)} to compute on {backend} -> {sweep_dir}"
+    )
     _write_sweep(spec, sweep_dir, quick, runs, report, budget)
     invocation = uuid.uuid4().hex
-    tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation, st.run_id in restart)
-             for st in todo]
+    tasks = [(by_id[st.run_id].record(), str(sweep_dir), quick, invocation, st.run_id in restart) for st in todo]
     finished, last_write, max_rounds = 0, time.monotonic(), len(tasks)
     unwritable: dict[str, str] = {}  # run id -> its failure, where its directory cannot hold it
     try:
@@ -250,17 +283,18 @@ def run_spec(spec: str | Path | Spec, out: str | Path, quick: bool = False,
                 for task, outcome in be.run(execute_run, tasks):
                     run_dir = sweep_dir / task[0]["run_id"]
                     if isinstance(outcome, BaseException):
-                        if (isinstance(outcome, WorkerDied) and round_ < max_rounds
-                                and not _started_here(run_dir, invocation)):
+                        if (
+                            isinstance(outcome, WorkerDied)
+                            and round_ < max_rounds
+                            and not _started_here(run_dir, invocation)
+                        ):
                             retry.append(task)  # never started, or stopped cleanly: resubmit
                             continue
                         outcome = _record_driver_error(run_dir, outcome, invocation)
                     if outcome.get(UNRECORDED):
-                        unwritable[run_dir.name] = _record_in_sweep(sweep_dir, outcome,
-                                                                    invocation, log)
+                        unwritable[run_dir.name] = _record_in_sweep(sweep_dir, outcome, invocation, log)
                     finished += 1
-                    note = outcome.get("error") or (f"{outcome['wall_s']:.1f} s"
-                                                    if "wall_s" in outcome else "")
+                    note = outcome.get("error") or (f"{outcome['wall_s']:.1f} s" if "wall_s" in outcome else "")
                     log(f"[{finished}/{len(todo)}] {run_dir.name}: {outcome['status']} {note}")
                     if time.monotonic() - last_write > 1.0:
                         _write_sweep(spec, sweep_dir, quick, runs, report, budget, unwritable)

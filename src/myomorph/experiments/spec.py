@@ -68,8 +68,14 @@ class RunSpec:
     spec: str
 
     def record(self) -> dict:
-        return {"run_id": self.run_id, "spec": self.spec, "learner": self.learner,
-                "seed": self.seed, "cell": self.cell, "config": self.config}
+        return {
+            "run_id": self.run_id,
+            "spec": self.spec,
+            "learner": self.learner,
+            "seed": self.seed,
+            "cell": self.cell,
+            "config": self.config,
+        }
 
 
 @dataclass(frozen=True)
@@ -134,11 +140,12 @@ class Spec:
         if self.cells:
             if grid:
                 raise SpecError(f"{self.source}: give explicit cells or a [grid], not both")
-            combos = [{k: _check_value(self, defaults, k, v, f"cells[{i}].{k}") for k, v in c.items()}
-                      for i, c in enumerate(self.cells)]
+            combos = [
+                {k: _check_value(self, defaults, k, v, f"cells[{i}].{k}") for k, v in c.items()}
+                for i, c in enumerate(self.cells)
+            ]
         else:
-            axes = {k: _check_axis_values(self, defaults, k, vals, where_grid[k])
-                    for k, vals in grid.items()}
+            axes = {k: _check_axis_values(self, defaults, k, vals, where_grid[k]) for k, vals in grid.items()}
             combos = [dict(zip(axes, values)) for values in itertools.product(*axes.values())]
         if config_class is not None:
             for cell in combos:
@@ -151,9 +158,14 @@ class Spec:
         for seed in seeds:
             for cell in combos:
                 config = {**config0, **cell}
-                run = RunSpec(run_id=run_id(self.learner, config, seed, cell),
-                              learner=self.learner, seed=seed, cell=cell, config=config,
-                              spec=self.name)
+                run = RunSpec(
+                    run_id=run_id(self.learner, config, seed, cell),
+                    learner=self.learner,
+                    seed=seed,
+                    cell=cell,
+                    config=config,
+                    spec=self.name,
+                )
                 if run.run_id in seen:
                     raise SpecError(f"{self.source}: two runs with the same id {run.run_id}")
                 seen.add(run.run_id)
@@ -184,8 +196,9 @@ def canonical_json(obj: Any) -> str:
 
 def run_id(learner: str, config: dict, seed: int, cell: dict | None = None) -> str:
     """``<cell values>_s<seed>-<10 hex of sha256(learner, config, seed)>``."""
-    digest = hashlib.sha256(canonical_json(
-        {"learner": learner, "config": config, "seed": seed}).encode()).hexdigest()[:10]
+    digest = hashlib.sha256(canonical_json({"learner": learner, "config": config, "seed": seed}).encode()).hexdigest()[
+        :10
+    ]
     parts = [re.sub(r"[^A-Za-z0-9.+-]+", "-", str(v)).strip("-") for v in (cell or {}).values()]
     prefix = "_".join([p for p in parts if p] + [f"s{seed}"])[:80]
     return f"{prefix}-{digest}"
@@ -197,8 +210,9 @@ def _err(spec_or_source: Spec | str, where: str, problem: str) -> SpecError:
 
 
 def _type_name(value: Any) -> str:
-    return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array",
-            dict: "table"}.get(type(value), type(value).__name__)
+    return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}.get(
+        type(value), type(value).__name__
+    )
 
 
 def _check_plain(source: str, where: str, value: Any) -> None:
@@ -215,8 +229,9 @@ def _check_plain(source: str, where: str, value: Any) -> None:
 
 def _check_key(spec: Spec, defaults: dict | None, key: str, where: str) -> None:
     if defaults is not None and key not in defaults:
-        raise _err(spec, where, f"unknown key {key!r} for learner {spec.learner!r} "
-                                f"(known: {', '.join(sorted(defaults))})")
+        raise _err(
+            spec, where, f"unknown key {key!r} for learner {spec.learner!r} (known: {', '.join(sorted(defaults))})"
+        )
 
 
 def _check_value(spec: Spec, defaults: dict | None, key: str, value: Any, where: str) -> Any:
@@ -227,8 +242,7 @@ def _check_value(spec: Spec, defaults: dict | None, key: str, value: Any, where:
     return _match_type(spec, defaults[key], value, where)
 
 
-def _check_axis_values(spec: Spec, defaults: dict | None, key: str, values: list,
-                       where: str) -> list:
+def _check_axis_values(spec: Spec, defaults: dict | None, key: str, values: list, where: str) -> list:
     _check_key(spec, defaults, key, where)
     return [_check_value(spec, defaults, key, v, f"{where}[{i}]") for i, v in enumerate(values)]
 
@@ -239,8 +253,7 @@ def _match_type(spec: Spec, default: Any, value: Any, where: str) -> Any:
     if isinstance(default, float) and type(value) is int:
         return float(value)
     if type(value) is not type(default):
-        raise _err(spec, where, f"expected {_type_name(default)} like {default!r}, "
-                                f"got {_type_name(value)} {value!r}")
+        raise _err(spec, where, f"expected {_type_name(default)} like {default!r}, got {_type_name(value)} {value!r}")
     if isinstance(default, dict):
         out = {}
         for k, v in value.items():
@@ -296,8 +309,7 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
                 _check_plain(source, where, value)
     for key, value in report.items():
         if key not in REPORT_KEYS:
-            raise _err(source, f"[report].{key}",
-                       f"unknown key (allowed: {', '.join(REPORT_KEYS)})")
+            raise _err(source, f"[report].{key}", f"unknown key (allowed: {', '.join(REPORT_KEYS)})")
         _want(source, f"[report].{key}", value, REPORT_KEYS[key], _type_name(REPORT_KEYS[key]()))
         if isinstance(value, list):
             for i, v in enumerate(value):
@@ -307,9 +319,20 @@ def parse_spec(text: str, source: str = "<spec>") -> Spec:
     for i, axis in enumerate(report.get("panels", [])):
         if axis not in grid:
             raise _err(source, f"[report].panels[{i}]", f"{axis!r} is not a [grid] axis")
-    return Spec(name=data["name"], learner=data["learner"], seeds=tuple(seeds),
-                description=data.get("description", ""), base=base, grid=grid, quick=tables["quick"],
-                report=report, source=source, text=text, medium=tables["medium"], paper=tables["paper"])
+    return Spec(
+        name=data["name"],
+        learner=data["learner"],
+        seeds=tuple(seeds),
+        description=data.get("description", ""),
+        base=base,
+        grid=grid,
+        quick=tables["quick"],
+        report=report,
+        source=source,
+        text=text,
+        medium=tables["medium"],
+        paper=tables["paper"],
+    )
 
 
 def _check_seeds(source: str, where: str, seeds: Any) -> list[int]:
@@ -354,5 +377,7 @@ def load_spec(spec: str | Path | Spec) -> Spec:
         shipped = resources.files(SPECS_PACKAGE) / "specs" / f"{spec}.toml"
         if shipped.is_file():
             return parse_spec(shipped.read_text(), source=f"{spec}.toml")
-    raise SpecError(f"no spec file {str(spec)!r} and no shipped spec of that name "
-                    f"(shipped: {', '.join(available_specs()) or 'none'})")
+    raise SpecError(
+        f"no spec file {str(spec)!r} and no shipped spec of that name "
+        f"(shipped: {', '.join(available_specs()) or 'none'})"
+    )

@@ -43,15 +43,16 @@ def _objective(name: str, shift: float):
     if name == "sphere":
         return lambda x: float(np.sum((x - shift) ** 2))
     if name == "rosenbrock":
+
         def rosenbrock(x):
             z = x - shift + 1.0  # optimum at x = shift
             return float(np.sum(100.0 * (z[1:] - z[:-1] ** 2) ** 2 + (1.0 - z[:-1]) ** 2))
+
         return rosenbrock
     raise ValueError(f"toy-cmaes: unknown function {name!r} (sphere, rosenbrock)")
 
 
-@learner(defaults=DEFAULTS,
-         report={"metrics": ["best_cost"], "x": "evaluations", "logy": True})
+@learner(defaults=DEFAULTS, report={"metrics": ["best_cost"], "x": "evaluations", "logy": True})
 def run_toy_cmaes(config: dict, run: RunContext) -> dict:
     import cma
 
@@ -61,11 +62,22 @@ def run_toy_cmaes(config: dict, run: RunContext) -> dict:
     if state is None:
         rng = run.rng("toy-cmaes")
         x0 = rng.uniform(-1.0, 1.0, size=int(config["dim"]))
-        opts = {"seed": int(rng.integers(1, 2**31 - 1)), "popsize": int(config["popsize"]),
-                "verbose": -9, "verb_log": 0, "verb_disp": 0}
+        opts = {
+            "seed": int(rng.integers(1, 2**31 - 1)),
+            "popsize": int(config["popsize"]),
+            "verbose": -9,
+            "verb_log": 0,
+            "verb_disp": 0,
+        }
         es = cma.CMAEvolutionStrategy(x0, float(config["sigma0"]), opts)
-        state = {"es": es, "generation": 0, "evaluations": 0, "best_cost": float("inf"),
-                 "best_x": x0.tolist(), "wall": 0.0}
+        state = {
+            "es": es,
+            "generation": 0,
+            "evaluations": 0,
+            "best_cost": float("inf"),
+            "best_x": x0.tolist(),
+            "wall": 0.0,
+        }
     else:
         np.random.set_state(state["np_random"])
     es, first = state["es"], state["generation"]
@@ -87,9 +99,16 @@ def run_toy_cmaes(config: dict, run: RunContext) -> dict:
         state["evaluations"] += len(xs)
         wall = time.perf_counter() - t0
         state["wall"] += wall
-        run.log_metrics({"generation": gen + 1, "evaluations": state["evaluations"],
-                         "best_cost": state["best_cost"], "mean_cost": float(np.mean(costs)),
-                         "sigma": float(es.sigma), "wall_s": wall})
+        run.log_metrics(
+            {
+                "generation": gen + 1,
+                "evaluations": state["evaluations"],
+                "best_cost": state["best_cost"],
+                "mean_cost": float(np.mean(costs)),
+                "sigma": float(es.sigma),
+                "wall_s": wall,
+            }
+        )
         state["np_random"] = np.random.get_state()
         run.save_checkpoint(state)
         run.progress(gen + 1, generations, unit="gen")
@@ -97,6 +116,11 @@ def run_toy_cmaes(config: dict, run: RunContext) -> dict:
     if computed > 0:
         with open(run.run_dir / COMPLETIONS, "a") as fh:
             fh.write(f"{os.getpid()} {computed}\n")
-    return {"best_cost": state["best_cost"], "best_x": state["best_x"],
-            "generations": state["generation"], "evaluations": state["evaluations"],
-            "final_sigma": float(es.sigma), "final_mean": np.asarray(es.mean).tolist()}
+    return {
+        "best_cost": state["best_cost"],
+        "best_x": state["best_x"],
+        "generations": state["generation"],
+        "evaluations": state["evaluations"],
+        "final_sigma": float(es.sigma),
+        "final_mean": np.asarray(es.mean).tolist(),
+    }

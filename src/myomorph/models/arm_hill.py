@@ -29,18 +29,24 @@ BALL_START = (-1.0, 0.4, 0.0)  # m, ball centre at rest at t = 0
 #: (shoulder, elbow), positive = flexing under tension. ``-ten_J`` of our tendons (the length
 #: decrease per radian) has these signs everywhere in the joint range.
 PUBLISHED_MOMENT_ARMS = {
-    "SF": (0.0536, 0.0), "SE": (-0.0536, 0.0),
-    "EF": (0.0, 0.0316), "EE": (0.0, -0.0267),
-    "BF": (0.0386, 0.0427), "BE": (-0.0388, -0.0300),
+    "SF": (0.0536, 0.0),
+    "SE": (-0.0536, 0.0),
+    "EF": (0.0, 0.0316),
+    "EE": (0.0, -0.0267),
+    "BF": (0.0386, 0.0427),
+    "BE": (-0.0388, -0.0300),
 }
 
 #: Tendon (muscle-tendon unit) length ranges over the joint ranges in m, from a 25 x 25 grid,
 #: widened by 1 mm. MuJoCo 4.0.1's own length-range computation converges on this model and
 #: agrees (tests/test_armhill_model.py); these are here for an explicit ``lengthrange``.
 TENDON_LENGTH_RANGE = {
-    "SF": (0.1598, 0.3532), "SE": (0.1702, 0.3625),
-    "EF": (0.1172, 0.2061), "EE": (0.1368, 0.2169),
-    "BF": (0.3867, 0.6467), "BE": (0.4306, 0.6550),
+    "SF": (0.1598, 0.3532),
+    "SE": (0.1702, 0.3625),
+    "EF": (0.1172, 0.2061),
+    "EE": (0.1368, 0.2169),
+    "BF": (0.3867, 0.6467),
+    "BE": (0.4306, 0.6550),
 }
 
 
@@ -106,8 +112,11 @@ def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
 def _state_offsets(model: mujoco.MjModel, spec: int) -> dict[str, int]:
     """Offsets of time, qpos and qvel in a state vector of the given mjtState specification."""
     out, offset = {}, 0
-    for bit, name in ((mujoco.mjtState.mjSTATE_TIME, "time"), (mujoco.mjtState.mjSTATE_QPOS, "qpos"),
-                      (mujoco.mjtState.mjSTATE_QVEL, "qvel")):
+    for bit, name in (
+        (mujoco.mjtState.mjSTATE_TIME, "time"),
+        (mujoco.mjtState.mjSTATE_QPOS, "qpos"),
+        (mujoco.mjtState.mjSTATE_QVEL, "qvel"),
+    ):
         if not spec & int(bit):
             raise ValueError(f"the state specification {spec} lacks {name}")
         out[name] = offset
@@ -138,7 +147,7 @@ def state_samples(
     if state.ndim != 3 or state.shape[1] % frame_skip:
         raise ValueError(f"state must be (B, nstep, nstate) with nstep a multiple of {frame_skip}, got {state.shape}")
     off = _state_offsets(model, spec)
-    picked = state[:, frame_skip - 1::frame_skip]
+    picked = state[:, frame_skip - 1 :: frame_skip]
     qadr = [off["qpos"] + model.joint(j).qposadr[0] for j in JOINTS]
     vadr = [off["qvel"] + model.joint(j).dofadr[0] for j in JOINTS]
     q = picked[..., qadr]
@@ -146,12 +155,14 @@ def state_samples(
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "ball") >= 0:
         ball = model.joint("ball")
         bq, bv = off["qpos"] + ball.qposadr[0], off["qvel"] + ball.dofadr[0]
-        out["ball_pos"] = picked[..., bq:bq + 3]
-        out["ball_vel"] = picked[..., bv:bv + 3]  # a free joint's linear velocity is in the world frame
+        out["ball_pos"] = picked[..., bq : bq + 3]
+        out["ball_vel"] = picked[..., bv : bv + 3]  # a free joint's linear velocity is in the world frame
     return out
 
 
-def sensor_samples(model: mujoco.MjModel, sensordata: np.ndarray, frame_skip: int = FRAME_SKIP) -> dict[str, np.ndarray]:
+def sensor_samples(
+    model: mujoco.MjModel, sensordata: np.ndarray, frame_skip: int = FRAME_SKIP
+) -> dict[str, np.ndarray]:
     """The control-step samples of a ``mujoco.rollout`` sensordata output.
 
     ``sensordata[:, i]`` describes the state after ``i`` physics steps, so the state after
@@ -200,8 +211,29 @@ def gravity_torque(q: np.ndarray, g: float = 9.81) -> np.ndarray:
 
 
 __all__ = [
-    "BALL_MASS", "BALL_RADIUS", "BALL_START", "FRAME_SKIP", "HAND_RADIUS", "I1", "I2", "JOINTS",
-    "L1", "L2", "M1", "M2", "PUBLISHED_MOMENT_ARMS", "SENSORS", "TENDONS", "TENDON_LENGTH_RANGE",
-    "arm_hill", "gravity_torque", "hand_ball_contacts", "hand_position", "moment_arms", "remove_ball",
-    "sensor_samples", "sensor_slices", "state_samples",
+    "BALL_MASS",
+    "BALL_RADIUS",
+    "BALL_START",
+    "FRAME_SKIP",
+    "HAND_RADIUS",
+    "I1",
+    "I2",
+    "JOINTS",
+    "L1",
+    "L2",
+    "M1",
+    "M2",
+    "PUBLISHED_MOMENT_ARMS",
+    "SENSORS",
+    "TENDONS",
+    "TENDON_LENGTH_RANGE",
+    "arm_hill",
+    "gravity_torque",
+    "hand_ball_contacts",
+    "hand_position",
+    "moment_arms",
+    "remove_ball",
+    "sensor_samples",
+    "sensor_slices",
+    "state_samples",
 ]

@@ -26,8 +26,13 @@ KNEE_SLIDES = {"knee_r": ("knee_tx_r", "knee_ty_r"), "knee_l": ("knee_tx_l", "kn
 MIRROR = {"hip_l": "hip_r", "knee_l": "knee_r", "ankle_l": "ankle_r"}
 #: named sites: termination heights, torso frame, heels
 SITES = {
-    "skull": "skull", "pelvis": "pelvis", "torso": "torso",
-    "tibia_r": "tibia_r", "tibia_l": "tibia_l", "heel_r": "heel_r", "heel_l": "heel_l",
+    "skull": "skull",
+    "pelvis": "pelvis",
+    "torso": "torso",
+    "tibia_r": "tibia_r",
+    "tibia_l": "tibia_l",
+    "heel_r": "heel_r",
+    "heel_l": "heel_l",
 }
 #: the bodies whose geoms touch the ground as feet, per side
 FEET = {"r": ("calcn_r", "toes_r"), "l": ("calcn_l", "toes_l")}
@@ -39,14 +44,23 @@ CAMERA = "track"
 #: joint ranges (rad); the ankle's is OpenSim's, 0 = foot flat with a vertical shank
 RANGES = {
     "lumbar": (-1.2708, 1.7708),
-    "hip_r": (-2.0944, 1.5944), "knee_r": (-2.0944, 0.174533), "ankle_r": (-1.5708, 1.5708),
-    "hip_l": (-2.0944, 1.5944), "knee_l": (-2.0944, 0.174533), "ankle_l": (-1.5708, 1.5708),
+    "hip_r": (-2.0944, 1.5944),
+    "knee_r": (-2.0944, 0.174533),
+    "ankle_r": (-1.5708, 1.5708),
+    "hip_l": (-2.0944, 1.5944),
+    "knee_l": (-2.0944, 0.174533),
+    "ankle_l": (-1.5708, 1.5708),
 }
 
 #: segment masses (kg), OpenSim gait10dof18musc
 SEGMENT_MASSES = {
-    "pelvis": 11.777, "femur": 9.3014, "tibia": 3.7075, "talus": 0.1, "calcn": 1.25,
-    "toes": 0.2166, "torso": 34.2366,
+    "pelvis": 11.777,
+    "femur": 9.3014,
+    "tibia": 3.7075,
+    "talus": 0.1,
+    "calcn": 1.25,
+    "toes": 0.2166,
+    "torso": 34.2366,
 }
 #: total mass (kg): pelvis + torso + 2 legs
 TOTAL_MASS = 75.1646
@@ -66,8 +80,8 @@ KNEE_TY_COEFFS = (-0.395713, 0.00341345, -0.00558653, 0.000669664, 0.000567409)
 def knee_translation(q) -> tuple[np.ndarray, np.ndarray]:
     """The tibia origin in the femur frame, (t1 forward, t2 up) in m, at knee angle(s) ``q``."""
     q = np.asarray(q, dtype=float)
-    t1 = sum(c * q ** k for k, c in enumerate(KNEE_TX_COEFFS))
-    t2 = sum(c * q ** k for k, c in enumerate(KNEE_TY_COEFFS))
+    t1 = sum(c * q**k for k, c in enumerate(KNEE_TX_COEFFS))
+    t2 = sum(c * q**k for k, c in enumerate(KNEE_TY_COEFFS))
     return t1, t2
 
 

@@ -128,8 +128,18 @@ MUSCLE_TABLE: dict[str, MuscleEntry] = {
 #: fibre length (see :func:`hill_params`). Recomputed from the model by
 #: :func:`reference_mtc_lengths` in tests/test_full_body_model.py.
 TENDON_SLACK_LENGTH = {
-    "HFL": 0.1469, "GLU": 0.1657, "HAM": 0.5507, "RF": 0.5362, "VAS": 0.2233, "GAS": 0.5582,
-    "SOL": 0.2697, "TA": 0.2814, "LUM_F": 0.2949, "LUM_E": 0.2315, "CER_F": 0.1300, "CER_E": 0.1500,
+    "HFL": 0.1469,
+    "GLU": 0.1657,
+    "HAM": 0.5507,
+    "RF": 0.5362,
+    "VAS": 0.2233,
+    "GAS": 0.5582,
+    "SOL": 0.2697,
+    "TA": 0.2814,
+    "LUM_F": 0.2949,
+    "LUM_E": 0.2315,
+    "CER_F": 0.1300,
+    "CER_E": 0.1500,
 }
 
 
@@ -229,8 +239,9 @@ class SquatTargets(NamedTuple):
         return {"ankle": -self.ankle, "knee": -self.knee, "hip": -self.hip}
 
 
-def squat_targets(theta_an: float = SQUAT_ANKLE, theta_an0: float = 0.0,
-                  shank: float = SHANK_LENGTH, thigh: float = THIGH_LENGTH) -> SquatTargets:
+def squat_targets(
+    theta_an: float = SQUAT_ANKLE, theta_an0: float = 0.0, shank: float = SHANK_LENGTH, thigh: float = THIGH_LENGTH
+) -> SquatTargets:
     """Desired squat angles (paper Suppl. B; Walter et al. 2021), in radians.
 
     ``theta_kn = asin(-(L_s / L_t) sin(theta_an)) - theta_an - theta_an0`` and

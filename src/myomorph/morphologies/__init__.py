@@ -76,6 +76,16 @@ def make_morphology(name: str, symmetric: bool = False, **kwargs) -> Morphology:
 
 
 __all__ = [
-    "MORPHOLOGIES", "Morphology", "ObsTerm", "Muscle", "MuscleParams", "ReferenceMuscle",
-    "muscle_forces", "PD", "PDGains", "LowPassTorque", "Torque", "make_morphology",
+    "MORPHOLOGIES",
+    "Morphology",
+    "ObsTerm",
+    "Muscle",
+    "MuscleParams",
+    "ReferenceMuscle",
+    "muscle_forces",
+    "PD",
+    "PDGains",
+    "LowPassTorque",
+    "Torque",
+    "make_morphology",
 ]

@@ -118,7 +118,7 @@ class Morphology(abc.ABC):
         source = []
         for name in names:
             element = next((e for e in elements if name == e or name.startswith(e + "_")), None)
-            twin = name if element not in body.mirror else body.mirror[element] + name[len(element):]
+            twin = name if element not in body.mirror else body.mirror[element] + name[len(element) :]
             if twin not in names:
                 raise ValueError(f"{self.name}: actuator {name!r} has no mirrored twin {twin!r}")
             source.append(names.index(twin))

@@ -44,11 +44,11 @@ SPECIFIC_TENSION = 31.8e4
 #: Li & Todorov (2004), Table 1: PCSA [cm^2] and the range of normalised fibre length over
 #: the joint range, per muscle group (keyed by the arm's tendon names).
 MUSCLE_TABLE: dict[str, tuple[float, float, float]] = {
-    "SF": (22.0, 0.7, 1.2),   # shoulder flexors
-    "SE": (12.0, 0.7, 1.1),   # shoulder extensors
-    "EF": (18.0, 0.6, 1.1),   # elbow flexors
+    "SF": (22.0, 0.7, 1.2),  # shoulder flexors
+    "SE": (12.0, 0.7, 1.1),  # shoulder extensors
+    "EF": (18.0, 0.6, 1.1),  # elbow flexors
     "EE": (14.0, 0.8, 1.24),  # elbow extensors
-    "BF": (5.0, 0.6, 1.1),    # biarticular flexors
+    "BF": (5.0, 0.6, 1.1),  # biarticular flexors
     "BE": (10.0, 0.85, 1.2),  # biarticular extensors
 }
 
@@ -71,8 +71,11 @@ def hill_test_arm(frame_skip: int = 10) -> BodyModel:
     control every ``frame_skip`` steps (default 10 ms), hand site and goal as in ArmMuJoCo.
     """
     return BodyModel(
-        xml_path=ASSETS / "hill_test_arm.xml", joints=("shoulder", "elbow"), sites={"hand": "hand"},
-        tendons=("SF", "SE", "EF", "EE", "BF", "BE"), frame_skip=frame_skip,
+        xml_path=ASSETS / "hill_test_arm.xml",
+        joints=("shoulder", "elbow"),
+        sites={"hand": "hand"},
+        tendons=("SF", "SE", "EF", "EE", "BF", "BE"),
+        frame_skip=frame_skip,
     )
 
 
@@ -81,7 +84,7 @@ def tendon_jacobian(model: mujoco.MjModel, data: mujoco.MjData, tendons, dofs) -
     J = np.zeros((len(tendons), model.nv))
     for r, t in enumerate(tendons):
         a, n = model.ten_J_rowadr[t], model.ten_J_rownnz[t]
-        J[r, model.ten_J_colind[a:a + n]] = data.ten_J[a:a + n]
+        J[r, model.ten_J_colind[a : a + n]] = data.ten_J[a : a + n]
     return J[:, dofs]
 
 
@@ -120,8 +123,9 @@ def spanned_joints(model: mujoco.MjModel, tendon: int, joints: Sequence[str]) ->
     return tuple(out)
 
 
-def tendon_length_ranges(model: mujoco.MjModel, tendons: Sequence[int], joints: Sequence[str],
-                         grid: int = 25) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def tendon_length_ranges(
+    model: mujoco.MjModel, tendons: Sequence[int], joints: Sequence[str], grid: int = 25
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Tendon lengths ``(L_min, L_max, L_rest)`` over a grid of the ranges of the joints each
     tendon spans (:func:`spanned_joints`), so the cost grows with the joints a tendon crosses,
     not with the body's joint count (about ``grid^2`` samples for a tendon crossing 1-2 joints).
@@ -180,8 +184,16 @@ def _check_overrides(name: str, value: Any) -> HillParams | dict[str, Any]:
     return dict(value)
 
 
-def muscle_parameters(names: Sequence[str], L_min, L_max, overrides: Mapping[str, Any] | None = None,
-                      base: str = "mus01", *, L_rest=None, rest_slack: float | None = None) -> HillParamsArray:
+def muscle_parameters(
+    names: Sequence[str],
+    L_min,
+    L_max,
+    overrides: Mapping[str, Any] | None = None,
+    base: str = "mus01",
+    *,
+    L_rest=None,
+    rest_slack: float | None = None,
+) -> HillParamsArray:
     """Per-muscle parameters by the rule of the module docstring, with overrides.
 
     Args:
@@ -224,8 +236,10 @@ def muscle_parameters(names: Sequence[str], L_min, L_max, overrides: Mapping[str
         if "l_opt" not in given or "l_SEE0" not in given:
             span, mid, c = float(L_max[i] - L_min[i]), 0.5 * float(L_max[i] + L_min[i]), 0.5 * (r_lo + r_hi)
             if not span > 0 and "l_opt" not in given:
-                raise ValueError(f"hill: muscle {name!r}: its tendon length does not change over the joint "
-                                 "ranges; pass l_opt and l_SEE0 in params")
+                raise ValueError(
+                    f"hill: muscle {name!r}: its tendon length does not change over the joint "
+                    "ranges; pass l_opt and l_SEE0 in params"
+                )
             l_opt = given.get("l_opt", min(span / (r_hi - r_lo), (1.0 - TENDON_SHARE) * mid / c))
             fields["l_opt"], fields["l_SEE0"] = l_opt, given.get("l_SEE0", mid - c * l_opt)
         fields.update(given)
@@ -251,7 +265,8 @@ def _slack_pee(name: str, L_rest: float, fields: Mapping[str, Any], base: str, m
     if not L0 < top:
         raise ValueError(
             f"hill: muscle {name!r}: its fibre at the rest posture ({fibre:.3f} l_opt) plus rest_slack "
-            f"({margin}) reaches 1 + dW_des = {top:.3f}; shorten the fibre (l_SEE0) or lower rest_slack")
+            f"({margin}) reaches 1 + dW_des = {top:.3f}; shorten the fibre (l_SEE0) or lower rest_slack"
+        )
     return {"L_PEE0": L0, "F_PEE": shape.F_PEE * ((top - L0) / (top - shape.L_PEE0)) ** shape.nu_PEE}
 
 
@@ -306,7 +321,9 @@ class HillMuscle(Morphology):
     ) -> None:
         super().__init__()
         if rest_slack is not None and not (isinstance(rest_slack, (int, float)) and 0.0 <= rest_slack < 1.0):
-            raise ValueError(f"hill: rest_slack must be None or a number in [0, 1) (units of l_opt), got {rest_slack!r}")
+            raise ValueError(
+                f"hill: rest_slack must be None or a number in [0, 1) (units of l_opt), got {rest_slack!r}"
+            )
         self.rest_slack = None if rest_slack is None else float(rest_slack)
         if params is not None and not isinstance(params, Mapping):
             raise ValueError(f"hill: params must map tendon names to parameters, got {type(params).__name__}")
@@ -328,8 +345,9 @@ class HillMuscle(Morphology):
         if method not in ("rk4", "euler"):
             raise ValueError(f"hill: method must be 'rk4' or 'euler', got {method!r}")
         self.method = method
-        if n_substeps is not None and (isinstance(n_substeps, bool) or not isinstance(n_substeps, (int, np.integer))
-                                       or n_substeps < 1):
+        if n_substeps is not None and (
+            isinstance(n_substeps, bool) or not isinstance(n_substeps, (int, np.integer)) or n_substeps < 1
+        ):
             raise ValueError(f"hill: n_substeps must be a positive integer, got {n_substeps!r}")
         self._n_substeps_arg = n_substeps
         if isinstance(ablate, str):
@@ -405,15 +423,18 @@ class HillMuscle(Morphology):
         try:
             self.length_ranges = tendon_length_ranges(model, self._tid, self._joints, self.grid)
         except ValueError:
-            if not all(isinstance(v, HillParams) or {"l_opt", "l_SEE0"} <= set(v) for v in
-                       (self._overrides.get(t, {}) for t in self._tendons)):
+            if not all(
+                isinstance(v, HillParams) or {"l_opt", "l_SEE0"} <= set(v)
+                for v in (self._overrides.get(t, {}) for t in self._tendons)
+            ):
                 raise
             self.length_ranges = None
         lmin, lmax, lrest = self.length_ranges if self.length_ranges else (np.zeros(n),) * 3
         if self.rest_slack is not None and self.length_ranges is None:
             raise ValueError("hill: rest_slack needs the tendon length ranges (joints with finite ranges)")
-        self.params = muscle_parameters(self._tendons, lmin, lmax, self._overrides, self.base,
-                                        L_rest=lrest, rest_slack=self.rest_slack)
+        self.params = muscle_parameters(
+            self._tendons, lmin, lmax, self._overrides, self.base, L_rest=lrest, rest_slack=self.rest_slack
+        )
         if self.flags & hk.ABLATE_FV and np.any((self.params.D_SE <= 0) | (self.params.R_SE <= 0)):
             raise ValueError("hill: ablate 'fv' needs D_SE > 0 and R_SE > 0 (the damper sets the CE velocity)")
         self._P = pack_params(self.params)
@@ -489,18 +510,31 @@ class HillMuscle(Morphology):
             x = _bisect_equilibrium(l_mtc, gamma, u, self.params, self.act_params, self.flags)
         if not np.all(np.isfinite(x)):
             bad = [t for t, ok in zip(self._tendons, np.isfinite(x)) if not ok]
-            raise ValueError(f"hill: no static equilibrium for muscle(s) {bad} at the initial posture "
-                             "(tendon slack even at l_CE = 0: l_MTC <= l_SEE0)")
+            raise ValueError(
+                f"hill: no static equilibrium for muscle(s) {bad} at the initial posture "
+                "(tendon slack even at l_CE = 0: l_MTC <= l_SEE0)"
+            )
         return x
 
     def update_forces(self, model, data) -> None:
         if self._need_init:
             self._initialize(model, data)
-        args = (self._S, self._W, self._cur, self._dt, self.n_substeps, self._method, self.flags,
-                self.coupling == "average", self._P, self._act)
+        args = (
+            self._S,
+            self._W,
+            self._cur,
+            self._dt,
+            self.n_substeps,
+            self._method,
+            self.flags,
+            self.coupling == "average",
+            self._P,
+            self._act,
+        )
         if self.constant_lever_arms:
-            hk.lever_step(self._Qs, self._QVs, self._ctrls, self._qadr, self._dadr, self._aid, self._R0,
-                          self._l0, self._q0, *args)
+            hk.lever_step(
+                self._Qs, self._QVs, self._ctrls, self._qadr, self._dadr, self._aid, self._R0, self._l0, self._q0, *args
+            )
         else:
             self._refresh(model, data)
             hk.tendon_step(self._Ls, self._DLs, self._ctrls, self._tid, self._aid, *args)
@@ -531,13 +565,13 @@ class HillMuscle(Morphology):
         if state.shape != (size,):
             raise ValueError(f"hill: state must have shape ({size},), got {state.shape}")
         c = self._cur
-        self._W[0, 0], self._S[c, 0, 0], self._S[c, 1, 0] = state[:n], state[n:2 * n], state[2 * n:3 * n]
+        self._W[0, 0], self._S[c, 0, 0], self._S[c, 1, 0] = state[:n], state[n : 2 * n], state[2 * n : 3 * n]
         self._need_init = bool(state[3 * n])
         if self.constant_lever_arms:
             o = 3 * n + 1
-            self._R0[0] = state[o:o + n * nj].reshape(n, nj)
-            self._l0[0] = state[o + n * nj:o + n * nj + n]
-            self._q0[0] = state[o + n * nj + n:]
+            self._R0[0] = state[o : o + n * nj].reshape(n, nj)
+            self._l0[0] = state[o + n * nj : o + n * nj + n]
+            self._q0[0] = state[o + n * nj + n :]
         self._pending = False
 
     # --- outputs ----------------------------------------------------------------------------
@@ -551,8 +585,13 @@ class HillMuscle(Morphology):
 
     def actuator_info(self, model, data, block) -> dict[str, np.ndarray]:
         n = len(self._tendons)
-        return {"joint_torque": self.joint_torque(model, data), "activation": block[3 * n:],
-                "length": block[:n], "velocity": block[n:2 * n], "force": block[2 * n:3 * n]}
+        return {
+            "joint_torque": self.joint_torque(model, data),
+            "activation": block[3 * n :],
+            "length": block[:n],
+            "velocity": block[n : 2 * n],
+            "force": block[2 * n : 3 * n],
+        }
 
     @property
     def state(self) -> np.ndarray:
@@ -604,7 +643,16 @@ def _bisect_equilibrium(l_mtc, gamma, u, params, act, flags, iters: int = 200) -
 
 
 __all__ = [
-    "ABLATIONS", "DEFAULT_FIBRE_RANGE", "DEFAULT_SUBSTEP", "HillMuscle", "TENDON_SHARE", "MUSCLE_TABLE",
-    "SPECIFIC_TENSION", "hill_test_arm", "muscle_parameters", "spanned_joints", "tendon_jacobian",
+    "ABLATIONS",
+    "DEFAULT_FIBRE_RANGE",
+    "DEFAULT_SUBSTEP",
+    "HillMuscle",
+    "TENDON_SHARE",
+    "MUSCLE_TABLE",
+    "SPECIFIC_TENSION",
+    "hill_test_arm",
+    "muscle_parameters",
+    "spanned_joints",
+    "tendon_jacobian",
     "tendon_length_ranges",
 ]

@@ -257,9 +257,19 @@ class HillBatchKernel:
             self._l0 = np.ascontiguousarray(np.broadcast_to(morph._l0, (pop, n)))
             self._q0 = np.ascontiguousarray(np.broadcast_to(morph._q0, (pop, morph._q0.shape[1])))
         else:
-            self._Ls, self._DLs = typed_views([d.ten_length for d in datas]), typed_views([d.ten_velocity for d in datas])
-        self._cfg = (morph._dt, morph.n_substeps, morph._method, morph.flags, morph.coupling == "average",
-                     morph._P, morph._act)
+            self._Ls, self._DLs = (
+                typed_views([d.ten_length for d in datas]),
+                typed_views([d.ten_velocity for d in datas]),
+            )
+        self._cfg = (
+            morph._dt,
+            morph.n_substeps,
+            morph._method,
+            morph.flags,
+            morph.coupling == "average",
+            morph._P,
+            morph._act,
+        )
 
     def set_controls(self, controls: np.ndarray) -> None:
         """Stimulations (P, n) held from now on."""
@@ -270,8 +280,21 @@ class HillBatchKernel:
         velocity stages), and the muscle state at the end of the coming physics step."""
         m, S, W, c = self._morph, self._S, self._W, self._cur
         if self._lever:
-            lever_step(self._Qs, self._QVs, self._ctrls, m._qadr, m._dadr, m._aid, self._R0, self._l0, self._q0,
-                       S, W, c, *self._cfg)
+            lever_step(
+                self._Qs,
+                self._QVs,
+                self._ctrls,
+                m._qadr,
+                m._dadr,
+                m._aid,
+                self._R0,
+                self._l0,
+                self._q0,
+                S,
+                W,
+                c,
+                *self._cfg,
+            )
         else:
             tendon_step(self._Ls, self._DLs, self._ctrls, m._tid, m._aid, S, W, c, *self._cfg)
 
@@ -285,6 +308,13 @@ class HillBatchKernel:
 
 
 __all__ = [
-    "ABLATE_ACT", "ABLATE_FL", "ABLATE_FV", "HillBatchKernel", "lever_step", "new_warnings",
-    "step_kernel", "tendon_step", "typed_views",
+    "ABLATE_ACT",
+    "ABLATE_FL",
+    "ABLATE_FV",
+    "HillBatchKernel",
+    "lever_step",
+    "new_warnings",
+    "step_kernel",
+    "tendon_step",
+    "typed_views",
 ]

@@ -85,8 +85,7 @@ class MuscleParams:
                     raise ValueError(f"muscle: {f.name} must be True or False, got {value!r}")
             else:
                 object.__setattr__(self, f.name, number("muscle", f.name, value))
-        check_positive("muscle", f_max=self.f_max, vmax=self.vmax, dt_a=self.dt_a, eps=self.eps,
-                       fpmax=self.fpmax)
+        check_positive("muscle", f_max=self.f_max, vmax=self.vmax, dt_a=self.dt_a, eps=self.eps, fpmax=self.fpmax)
         if not self.phi_max > self.phi_min:
             raise ValueError(f"muscle: phi_max ({self.phi_max}) must exceed phi_min ({self.phi_min})")
         if not self.l_max > self.l_min > 0:
@@ -130,8 +129,10 @@ def _check_per_joint(per_joint: dict) -> dict[str, dict]:
             raise ValueError(f"muscle: per_joint[{joint!r}] must be a table of parameters, got {values!r}")
         bad = sorted(set(values) - set(PER_JOINT_FIELDS))
         if bad:
-            raise ValueError(f"muscle: per_joint[{joint!r}]: unknown or shared-only field(s) {bad}; "
-                             f"per joint: {list(PER_JOINT_FIELDS)}")
+            raise ValueError(
+                f"muscle: per_joint[{joint!r}]: unknown or shared-only field(s) {bad}; "
+                f"per joint: {list(PER_JOINT_FIELDS)}"
+            )
         MuscleParams(**values)  # validates the values (raises naming the field)
         out[joint] = dict(values)
     return out
@@ -160,8 +161,9 @@ class MusclePair(Morphology):
         self._set_joints(body)
         unknown = sorted(set(self._per_joint) - set(self._joints))
         if unknown:
-            raise ValueError(f"muscle: per_joint names joints {unknown} that are not controlled; "
-                             f"controlled: {list(self._joints)}")
+            raise ValueError(
+                f"muscle: per_joint names joints {unknown} that are not controlled; controlled: {list(self._joints)}"
+            )
         self.joint_params = [dataclasses.replace(self.params, **self._per_joint.get(j, {})) for j in self._joints]
         self._n_muscles = 2 * len(self._joints)
         geometry = [p.geometry() for p in self.joint_params]
@@ -184,8 +186,13 @@ class MusclePair(Morphology):
     def actuator_info(self, model, data, block) -> dict[str, np.ndarray]:
         n = self._n_muscles
         # views of the observation: plain slices are the cheapest way to take them
-        return {"joint_torque": self.joint_torque(model, data), "activation": block[3 * n:],
-                "length": block[:n], "velocity": block[n:2 * n], "force": block[2 * n:3 * n]}
+        return {
+            "joint_torque": self.joint_torque(model, data),
+            "activation": block[3 * n :],
+            "length": block[:n],
+            "velocity": block[n : 2 * n],
+            "force": block[2 * n : 3 * n],
+        }
 
     def joint_angles(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Joint angle and velocity of each muscle's joint (repeated per muscle)."""
@@ -207,10 +214,17 @@ class Muscle(MusclePair):
             prm = (p.l_min, p.l_max, p.f_max, 200.0, p.fl_lmin, p.fl_lmax, p.vmax, p.fpmax, p.fvmax)
             lref = self.l_ref[i]
             act = add_joint_actuator(
-                spec, name=name, joint=joint, gear=self.moment[i], ctrlrange=(0.0, 1.0),
-                gaintype=mujoco.mjtGain.mjGAIN_MUSCLE, gainprm=prm,
-                biastype=mujoco.mjtBias.mjBIAS_MUSCLE, biasprm=prm,
-                dyntype=mujoco.mjtDyn.mjDYN_FILTER, dynprm=(p.dt_a,),
+                spec,
+                name=name,
+                joint=joint,
+                gear=self.moment[i],
+                ctrlrange=(0.0, 1.0),
+                gaintype=mujoco.mjtGain.mjGAIN_MUSCLE,
+                gainprm=prm,
+                biastype=mujoco.mjtBias.mjBIAS_MUSCLE,
+                biasprm=prm,
+                dyntype=mujoco.mjtDyn.mjDYN_FILTER,
+                dynprm=(p.dt_a,),
                 # MuJoCo normalises L = l_min + (gear q - LR0) / L0; this makes L0 = 1, L = l_i.
                 lengthrange=(p.l_min - lref, p.l_max - lref),
             )

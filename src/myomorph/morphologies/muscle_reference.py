@@ -27,9 +27,16 @@ ABLATIONS = ("fl", "fv", "activation")
 
 
 def muscle_forces(
-    q: np.ndarray, dq: np.ndarray, act: np.ndarray, moment: np.ndarray, l_ref: np.ndarray,
-    params: MuscleParams, curves: str = "engine", ablate: tuple[str, ...] = (),
-    f_max: np.ndarray | None = None, vmax: np.ndarray | None = None,
+    q: np.ndarray,
+    dq: np.ndarray,
+    act: np.ndarray,
+    moment: np.ndarray,
+    l_ref: np.ndarray,
+    params: MuscleParams,
+    curves: str = "engine",
+    ablate: tuple[str, ...] = (),
+    f_max: np.ndarray | None = None,
+    vmax: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Fibre length, velocity and force of each muscle, and its torque contribution.
 
@@ -101,8 +108,18 @@ class ReferenceMuscle(MusclePair):
 
     def _quantities(self, data) -> dict[str, np.ndarray]:
         q, dq = self.joint_angles(data)
-        return muscle_forces(q, dq, self._force_activation(), self.moment, self.l_ref, self.params,
-                             self.curves, self.ablate, self.f_max, self.vmax)
+        return muscle_forces(
+            q,
+            dq,
+            self._force_activation(),
+            self.moment,
+            self.l_ref,
+            self.params,
+            self.curves,
+            self.ablate,
+            self.f_max,
+            self.vmax,
+        )
 
     def _force_activation(self) -> np.ndarray:
         """The activation the force uses: now, or after the step's update with ``actearly``."""

@@ -23,8 +23,10 @@ class _JointMotors(Morphology):
     def __init__(self, tau_max: float | list[float] | None = None) -> None:
         super().__init__()
         if tau_max is None:
-            raise ValueError(f"{self.name}: tau_max is required (the body's domain sets it; "
-                             "e.g. morphology_kwargs={'tau_max': 30.0})")
+            raise ValueError(
+                f"{self.name}: tau_max is required (the body's domain sets it; "
+                "e.g. morphology_kwargs={'tau_max': 30.0})"
+            )
         self._tau_max_arg = tau_max
         self.tau_max = np.zeros(0)
 
@@ -92,8 +94,13 @@ class LowPassTorque(_JointMotors):
         self._prepare(body)
         for joint, name, tmax in zip(self._joints, self.actuator_names(), self.tau_max):
             add_joint_actuator(
-                spec, name=name, joint=joint, gear=tmax, ctrlrange=(-1.0, 1.0),
-                dyntype=mujoco.mjtDyn.mjDYN_FILTER, dynprm=(self.dt,),
+                spec,
+                name=name,
+                joint=joint,
+                gear=tmax,
+                ctrlrange=(-1.0, 1.0),
+                dyntype=mujoco.mjtDyn.mjDYN_FILTER,
+                dynprm=(self.dt,),
             )
 
 
@@ -143,9 +150,14 @@ class PD(_JointMotors):
             centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
             kp, kd, tmax = self.kp[i], self.kd[i], self.tau_max[i]
             add_joint_actuator(
-                spec, name=name, joint=joint, gear=1.0, ctrlrange=(-1.0, 1.0),
+                spec,
+                name=name,
+                joint=joint,
+                gear=1.0,
+                ctrlrange=(-1.0, 1.0),
                 gainprm=(kp * half,),
-                biastype=mujoco.mjtBias.mjBIAS_AFFINE, biasprm=(kp * centre, -kp, -kd),
+                biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                biasprm=(kp * centre, -kp, -kd),
                 forcerange=(-tmax, tmax),
             )
 
@@ -172,8 +184,13 @@ class PDGains(_JointMotors):
 
     name = "pd-gains"
 
-    def __init__(self, target: float | list[float] = np.pi / 2, kp_max: float = 300.0, kd_max: float = 50.0,
-                 tau_max: float | list[float] | None = None) -> None:
+    def __init__(
+        self,
+        target: float | list[float] = np.pi / 2,
+        kp_max: float = 300.0,
+        kd_max: float = 50.0,
+        tau_max: float | list[float] | None = None,
+    ) -> None:
         super().__init__(tau_max)
         check_positive("pd-gains", kp_max=kp_max, kd_max=kd_max)
         self._target_arg, self.kp_max, self.kd_max = target, float(kp_max), float(kd_max)
@@ -189,12 +206,23 @@ class PDGains(_JointMotors):
             spec.joint(joint).actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
             spec.joint(joint).actfrcrange = [-tmax, tmax]
         for joint, q_hat in zip(self._joints, self.target):
-            add_joint_actuator(spec, name=f"{joint}_kp", joint=joint, ctrlrange=(0.0, 1.0),
-                               gaintype=mujoco.mjtGain.mjGAIN_AFFINE,
-                               gainprm=(self.kp_max * q_hat, -self.kp_max, 0.0))
+            add_joint_actuator(
+                spec,
+                name=f"{joint}_kp",
+                joint=joint,
+                ctrlrange=(0.0, 1.0),
+                gaintype=mujoco.mjtGain.mjGAIN_AFFINE,
+                gainprm=(self.kp_max * q_hat, -self.kp_max, 0.0),
+            )
         for joint in self._joints:
-            add_joint_actuator(spec, name=f"{joint}_kd", joint=joint, ctrlrange=(0.0, 1.0),
-                               gaintype=mujoco.mjtGain.mjGAIN_AFFINE, gainprm=(0.0, 0.0, -self.kd_max))
+            add_joint_actuator(
+                spec,
+                name=f"{joint}_kd",
+                joint=joint,
+                ctrlrange=(0.0, 1.0),
+                gaintype=mujoco.mjtGain.mjGAIN_AFFINE,
+                gainprm=(0.0, 0.0, -self.kd_max),
+            )
 
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         n = 2 * len(self._joints)

@@ -138,7 +138,9 @@ def F_SDE(dl_MTC: ArrayLike, v: ArrayLike, F_CE: ArrayLike, F_PEE: ArrayLike, pa
     return params.d_max * rel * (_f(dl_MTC) - _f(v))
 
 
-def hill_constants(a: ArrayLike, l_CE: ArrayLike, params: Params, f_isom: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+def hill_constants(
+    a: ArrayLike, l_CE: ArrayLike, params: Params, f_isom: ArrayLike | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Concentric Hill constants ``(A_rel, B_rel)`` [-], [1/s].
 
     ``A_rel = A_rel0 L_A (1 + 3a)/4`` with ``L_A = 1`` for ``l_CE < l_opt`` else F_isom;
@@ -329,7 +331,9 @@ def contraction(l_MTC: ArrayLike, dl_MTC: ArrayLike, a: ArrayLike, l_CE: ArrayLi
     )
 
 
-def contraction_velocity(l_MTC: ArrayLike, dl_MTC: ArrayLike, a: ArrayLike, l_CE: ArrayLike, params: Params) -> np.ndarray:
+def contraction_velocity(
+    l_MTC: ArrayLike, dl_MTC: ArrayLike, a: ArrayLike, l_CE: ArrayLike, params: Params
+) -> np.ndarray:
     """CE velocity ``v = dl_CE/dt`` [m/s] (see :func:`contraction`)."""
     return contraction(l_MTC, dl_MTC, a, l_CE, params).v
 
@@ -348,7 +352,9 @@ def _rho(l_CE: np.ndarray, params: Params, act: ActivationParams) -> np.ndarray:
     return act.rho_opt * l_rel
 
 
-def activation(gamma: ArrayLike, l_CE: ArrayLike, params: Params, act_params: ActivationParams | None = None) -> np.ndarray:
+def activation(
+    gamma: ArrayLike, l_CE: ArrayLike, params: Params, act_params: ActivationParams | None = None
+) -> np.ndarray:
     """Hatze activation ``a = (a0 + w)/(1 + w)``, ``w = (gamma rho(l_CE))^nu``.
 
     gamma is clamped to ``[gamma_min, gamma_max]`` first and a to ``[a0, a_max]`` after.

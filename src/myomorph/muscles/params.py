@@ -495,4 +495,3 @@ class ActivationParams:
     def to_dict(self) -> dict[str, Any]:
         """Return the parameters as a plain dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
-

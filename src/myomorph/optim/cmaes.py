@@ -49,9 +49,19 @@ def start(dim: int, x0: float | np.ndarray, sigma: float, popsize: int, seed: in
         raise ValueError("the CMA-ES seed must be nonzero (pycma takes 0 as 'seed from the clock')")
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), (dim,)).copy()
     rng = np.random.RandomState(int(seed))
-    opts = {"popsize": popsize, "randn": rng.randn, "bounds": [0.0, 1.0], "verbose": -9,
-            "verb_log": 0, "verb_disp": 0, "tolfun": 0.0, "tolx": 0.0, "tolfunhist": 0.0,
-            "tolstagnation": int(1e9), "tolflatfitness": int(1e9)}
+    opts = {
+        "popsize": popsize,
+        "randn": rng.randn,
+        "bounds": [0.0, 1.0],
+        "verbose": -9,
+        "verb_log": 0,
+        "verb_disp": 0,
+        "tolfun": 0.0,
+        "tolx": 0.0,
+        "tolfunhist": 0.0,
+        "tolstagnation": int(1e9),
+        "tolflatfitness": int(1e9),
+    }
     es = cma.CMAEvolutionStrategy(x0, sigma, opts)
     return CMAState(es=es)
 
@@ -70,19 +80,29 @@ def step(state: CMAState, problem: ControlProblem) -> dict:
     state.diverged += int(np.sum(costs == problem.divergence_penalty))
     state.wall_time += time.perf_counter() - start_time
     row = {
-        "generation": state.generation, "evaluations": state.evaluations,
-        "best_cost": state.best_cost, "generation_best": float(costs[best]),
-        "mean_cost": float(np.mean(costs)), "sigma": float(state.es.sigma),
-        "diverged": state.diverged, "wall_time": state.wall_time,
+        "generation": state.generation,
+        "evaluations": state.evaluations,
+        "best_cost": state.best_cost,
+        "generation_best": float(costs[best]),
+        "mean_cost": float(np.mean(costs)),
+        "sigma": float(state.es.sigma),
+        "diverged": state.diverged,
+        "wall_time": state.wall_time,
     }
     state.history.append(row)
     return row
 
 
-def optimize(problem: ControlProblem, generations: int = OCConfig.generations, popsize: int = OCConfig.popsize,
-             sigma: float = OCConfig.sigma, x0: float | np.ndarray = OCConfig.x0, seed: int = 1,
-             callback: Callable[[CMAState, dict], None] | None = None,
-             state: CMAState | None = None) -> CMAState:
+def optimize(
+    problem: ControlProblem,
+    generations: int = OCConfig.generations,
+    popsize: int = OCConfig.popsize,
+    sigma: float = OCConfig.sigma,
+    x0: float | np.ndarray = OCConfig.x0,
+    seed: int = 1,
+    callback: Callable[[CMAState, dict], None] | None = None,
+    state: CMAState | None = None,
+) -> CMAState:
     """Minimise the problem's cost; continue ``state`` when given (defaults: :class:`OCConfig`'s).
 
     Args:

@@ -47,15 +47,19 @@ class TypedConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = [key for key in values if key not in known]
         if unknown:
-            raise KeyError(f"unknown {cls.__name__} key(s): {', '.join(map(repr, unknown))} "
-                           f"(known: {', '.join(sorted(known))})")
+            raise KeyError(
+                f"unknown {cls.__name__} key(s): {', '.join(map(repr, unknown))} (known: {', '.join(sorted(known))})"
+            )
         return cls(**{key: _coerce(cls.__name__, key, hints[key], value) for key, value in values.items()})
 
     def to_dict(self) -> dict[str, Any]:
         """The config as a plain JSON- and TOML-friendly dict (tuples become lists); ``OPTIONAL``
         fields only where they differ from their default."""
-        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)
-                if not (f.name in self.OPTIONAL and getattr(self, f.name) == f.default)}
+        return {
+            f.name: _plain(getattr(self, f.name))
+            for f in dataclasses.fields(self)
+            if not (f.name in self.OPTIONAL and getattr(self, f.name) == f.default)
+        }
 
     @classmethod
     def optional_defaults(cls) -> dict[str, Any]:
@@ -107,8 +111,11 @@ def _coerce(owner: str, name: str, hint: Any, value: Any) -> Any:
             raise TypeError(f"{where} must be a string, got {value!r}")
         return value
     if typing.get_origin(hint) is tuple:
-        if not isinstance(value, (list, tuple)) or len(value) != len(args) or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        if (
+            not isinstance(value, (list, tuple))
+            or len(value) != len(args)
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        ):
             raise TypeError(f"{where} must be a list of {len(args)} numbers, got {value!r}")
         return tuple(float(v) for v in value)
     raise TypeError(f"{where}: unsupported field type {hint!r}")  # pragma: no cover
@@ -163,22 +170,36 @@ class OCConfig(TypedConfig):
         name = type(self).__name__
         _check(name, self.duration >= 0, f"duration must be >= 0 (0: the task's episode), got {self.duration!r}")
         _check(name, self.c > 0, f"c (the control resolution) must be positive, got {self.c!r}")
-        _check(name, self.interpolation in INTERPOLATIONS,
-               f"interpolation must be one of {INTERPOLATIONS}, got {self.interpolation!r}")
+        _check(
+            name,
+            self.interpolation in INTERPOLATIONS,
+            f"interpolation must be one of {INTERPOLATIONS}, got {self.interpolation!r}",
+        )
         _check(name, self.popsize >= 2, f"popsize must be >= 2, got {self.popsize!r}")
         _check(name, self.generations >= 0, f"generations must be >= 0, got {self.generations!r}")
         _check(name, self.sigma > 0, f"sigma must be positive, got {self.sigma!r}")
         _check(name, 0.0 <= self.x0 <= 1.0, f"x0 must be in [0, 1] (normalised actions), got {self.x0!r}")
-        _check(name, math.isfinite(self.divergence_penalty),
-               f"divergence_penalty must be finite, got {self.divergence_penalty!r}")
+        _check(
+            name,
+            math.isfinite(self.divergence_penalty),
+            f"divergence_penalty must be finite, got {self.divergence_penalty!r}",
+        )
         _check(name, self.workers >= 0, f"workers must be >= 0 (0: all cores), got {self.workers!r}")
-        _check(name, self.reset_seed >= -1, f"reset_seed must be >= 0 (or -1: the run's \"reset\" stream), got {self.reset_seed!r}")
+        _check(
+            name,
+            self.reset_seed >= -1,
+            f'reset_seed must be >= 0 (or -1: the run\'s "reset" stream), got {self.reset_seed!r}',
+        )
 
     def env_args(self) -> dict[str, Any]:
         """``make_env`` keyword arguments of the env."""
-        return {"task": self.task, "morphology": self.morphology,
-                "morphology_kwargs": dict(self.morphology_kwargs or {}), "task_kwargs": dict(self.task_kwargs or {}),
-                **(self.env_kwargs or {})}
+        return {
+            "task": self.task,
+            "morphology": self.morphology,
+            "morphology_kwargs": dict(self.morphology_kwargs or {}),
+            "task_kwargs": dict(self.task_kwargs or {}),
+            **(self.env_kwargs or {}),
+        }
 
 
 @dataclass(frozen=True)
@@ -221,8 +242,11 @@ class MPCConfig(OCConfig):
         _check(name, self.load_mass >= 0, f"load_mass must be >= 0, got {self.load_mass!r}")
         _check(name, self.tail in ("plan", "none"), f"tail must be 'plan' or 'none', got {self.tail!r}")
         _check(name, all(math.isfinite(f) for f in self.hip_force), f"hip_force must be finite, got {self.hip_force!r}")
-        _check(name, 0 <= self.hip_force_window[0] < self.hip_force_window[1],
-               f"hip_force_window must be (start, stop) with 0 <= start < stop, got {self.hip_force_window!r}")
+        _check(
+            name,
+            0 <= self.hip_force_window[0] < self.hip_force_window[1],
+            f"hip_force_window must be (start, stop) with 0 <= start < stop, got {self.hip_force_window!r}",
+        )
 
     def plant_perturbations(self) -> list:
         """The plant's unknown perturbations: the load (``load_mass``) and the hip force, where set."""

@@ -76,9 +76,19 @@ def _join(prefix: Trajectories, predicted: Trajectories) -> Trajectories:
 TAILS = ("plan", "none")
 
 
-def _solve_window(predictor, cost: CostFunction, prefix: Trajectories, initial: dict, base: np.ndarray,
-                  h: int, per_knot: int, low: np.ndarray, high: np.ndarray, maxeval: int | None,
-                  divergence_penalty: float) -> tuple[np.ndarray, float, int]:
+def _solve_window(
+    predictor,
+    cost: CostFunction,
+    prefix: Trajectories,
+    initial: dict,
+    base: np.ndarray,
+    h: int,
+    per_knot: int,
+    low: np.ndarray,
+    high: np.ndarray,
+    maxeval: int | None,
+    divergence_penalty: float,
+) -> tuple[np.ndarray, float, int]:
     """One receding-horizon solve: BOBYQA over corrections of the plan's first ``h`` steps on
     knots every ``per_knot`` control steps, predicted from the plant state ``initial`` through
     all of ``base`` (the window, then the tail that stays fixed; ``base`` may be the window alone).
@@ -178,12 +188,23 @@ def closed_loop(
     applied = np.zeros_like(plan)
     for k in range(steps):
         h = min(horizon, steps - k)
-        prefix = Trajectories(np.array(qpos)[None], np.array(qvel)[None], np.array(sens)[None],
-                              np.array([diverged]), control_dt)
+        prefix = Trajectories(
+            np.array(qpos)[None], np.array(qvel)[None], np.array(sens)[None], np.array([diverged]), control_dt
+        )
         end = steps if tail == "plan" else k + h
         window, solve_cost, used = _solve_window(
-            predictor, cost, prefix, plant.get_sim_state(), plan[k:end], h, per_knot, low, high, maxeval,
-            divergence_penalty)
+            predictor,
+            cost,
+            prefix,
+            plant.get_sim_state(),
+            plan[k:end],
+            h,
+            per_knot,
+            low,
+            high,
+            maxeval,
+            divergence_penalty,
+        )
         evaluations += used
         solve_costs.append(solve_cost)
         plan[k:end] = window
@@ -197,7 +218,9 @@ def closed_loop(
             progress(k + 1, steps)
         if diverged:
             break
-    traj = Trajectories(np.array(qpos)[None], np.array(qvel)[None], np.array(sens)[None], np.array([diverged]), control_dt)
+    traj = Trajectories(
+        np.array(qpos)[None], np.array(qvel)[None], np.array(sens)[None], np.array([diverged]), control_dt
+    )
     final = float(np.asarray(cost(traj)[0])[0])
     final = divergence_penalty if diverged or not np.isfinite(final) else final
     return MPCResult(traj, applied, final, evaluations, time.perf_counter() - start, solve_costs)
@@ -207,6 +230,8 @@ def cost_over_time(traj: Trajectories, cost: CostFunction) -> np.ndarray:
     """The task cost of the executed trajectory up to each control step (the paper's Fig. 7 curves)."""
     out = []
     for k in range(1, traj.qpos.shape[1]):
-        prefix = Trajectories(traj.qpos[:, :k + 1], traj.qvel[:, :k + 1], traj.sensordata[:, :k + 1], traj.diverged, traj.dt)
+        prefix = Trajectories(
+            traj.qpos[:, : k + 1], traj.qvel[:, : k + 1], traj.sensordata[:, : k + 1], traj.diverged, traj.dt
+        )
         out.append(float(np.asarray(cost(prefix)[0])[0]))
     return np.array(out)

@@ -75,9 +75,16 @@ class ControlProblem:
     @classmethod
     def from_config(cls, config: OCConfig, cost: CostFunction | None = None) -> ControlProblem:
         """The control problem an :class:`~myomorph.optim.config.OCConfig` describes."""
-        return cls(config.env_args(), duration=config.duration, c=config.c, interpolation=config.interpolation,
-                   divergence_penalty=config.divergence_penalty, seed=config.reset_seed,
-                   workers=config.workers or None, cost=cost)
+        return cls(
+            config.env_args(),
+            duration=config.duration,
+            c=config.c,
+            interpolation=config.interpolation,
+            divergence_penalty=config.divergence_penalty,
+            seed=config.reset_seed,
+            workers=config.workers or None,
+            cost=cost,
+        )
 
     @property
     def dim(self) -> int:

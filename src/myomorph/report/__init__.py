@@ -31,10 +31,10 @@ def _choose(sweep: SweepData) -> tuple[list[str], str, str | None, list[str], bo
     x = settings.get("x") or next((c for c in X_CANDIDATES if c in columns), ROW)
     metrics = list(settings.get("metrics") or [])
     if not metrics:
-        metrics = [c for c in columns if c != x and c not in X_CANDIDATES
-                   and not re.search(r"wall|time", c)][:1]
-    lines = settings.get("lines") or ("morphology" if "morphology" in sweep.axes
-                                      else (sweep.axes[0] if sweep.axes else None))
+        metrics = [c for c in columns if c != x and c not in X_CANDIDATES and not re.search(r"wall|time", c)][:1]
+    lines = settings.get("lines") or (
+        "morphology" if "morphology" in sweep.axes else (sweep.axes[0] if sweep.axes else None)
+    )
     panels = settings.get("panels")
     if panels is None:
         panels = [a for a in sweep.axes if a != lines]
@@ -61,8 +61,7 @@ def report(dir: Path, out: Path | None = None) -> Path:
     for metric in metrics:
         for statistic in STATISTICS:
             name = f"{_slug(metric)}_{statistic}.png"
-            learning_curves(sweep, metric, x, statistic, out / name, lines=lines, panels=panels,
-                            logy=logy)
+            learning_curves(sweep, metric, x, statistic, out / name, lines=lines, panels=panels, logy=logy)
             figures.setdefault(metric, []).append(name)
     page = out / "report.md"
     write_page(sweep, metrics, figures, page, x)

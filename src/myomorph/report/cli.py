@@ -80,9 +80,14 @@ def add_cli(subparsers) -> None:
     p.add_argument("sweep_dir")
     p.add_argument("--out", help="PNG path (default SWEEP_DIR/report/robustness.png)")
     p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
-    p.add_argument("--goals", type=int, default=3, metavar="N",
-                   help="how many of the fixed goals to draw (default 3, as the paper; the runs "
-                        "evaluate robustness_goals of them)")
+    p.add_argument(
+        "--goals",
+        type=int,
+        default=3,
+        metavar="N",
+        help="how many of the fixed goals to draw (default 3, as the paper; the runs "
+        "evaluate robustness_goals of them)",
+    )
     p.set_defaults(func=_robustness)
 
     p = subparsers.add_parser("muscle-curves", help="the MuJoCo muscle's FL / FV / FP curves (Suppl. Fig. 16)")
@@ -101,7 +106,9 @@ def add_cli(subparsers) -> None:
     p.add_argument("--by", default="morphology", help="grid axis that labels the rows")
     p.set_defaults(func=_forces)
 
-    p = subparsers.add_parser("hop-traces", help="COM-height traces of hopping runs (files of python -m myomorph.studies.hopping)")
+    p = subparsers.add_parser(
+        "hop-traces", help="COM-height traces of hopping runs (files of python -m myomorph.studies.hopping)"
+    )
     p.add_argument("files", nargs="+", help="<run>_trace.npz files")
     p.add_argument("--out", required=True, help="PNG path")
     p.set_defaults(func=_hop_traces)

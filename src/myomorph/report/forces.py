@@ -44,16 +44,20 @@ def relative_per_run(result: dict) -> np.ndarray:
 
 def summary_table(groups: dict) -> str:
     """Markdown table: morphology, sigma, runs, relative mean (min..max), length, hops."""
-    lines = ["| morphology | sigma [N m] | runs | relative return, mean (min..max) | episode length | hops/episode |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| morphology | sigma [N m] | runs | relative return, mean (min..max) | episode length | hops/episode |",
+        "|---|---|---|---|---|---|",
+    ]
     for label, runs in groups.items():
         rel = np.array([relative_per_run(r) for _, r in runs])
         sigmas = runs[0][1]["sigmas"]
         for i, s in enumerate(sigmas):
             length = np.mean([r["lengths"][i].mean() for _, r in runs])
             hops = np.mean([r["hops"][i].mean() for _, r in runs])
-            lines.append(f"| {label} | {s:g} | {len(runs)} | {rel[:, i].mean():.3f} ({rel[:, i].min():.3f}.."
-                         f"{rel[:, i].max():.3f}) | {length:.1f} | {hops:.2f} |")
+            lines.append(
+                f"| {label} | {s:g} | {len(runs)} | {rel[:, i].mean():.3f} ({rel[:, i].min():.3f}.."
+                f"{rel[:, i].max():.3f}) | {length:.1f} | {hops:.2f} |"
+            )
     return "\n".join(lines)
 
 
@@ -90,12 +94,18 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology")
         pushed = np.nonzero(trace.pushes)[0]
         if pushed.size:
             ax.plot(pushed * trace.dt, np.full(pushed.size, np.nanmin(trace.com_height)), "|", color="k", ms=6)
-        ax.set(title=f"{label}, best run {best[0].name}: sigma {result['trace_sigmas'][k]:g} N m "
-                     "(dashed: reset, ticks: pushes)",
-               xlabel="time [s] (episodes back to back)", ylabel="COM height [m]")
+        ax.set(
+            title=f"{label}, best run {best[0].name}: sigma {result['trace_sigmas'][k]:g} N m "
+            "(dashed: reset, ticks: pushes)",
+            xlabel="time [s] (episodes back to back)",
+            ylabel="COM height [m]",
+        )
     ax_rel.axhline(1.0, color="0.6", lw=0.8)
-    ax_rel.set(xlabel="sigma_F [N m] (p = 0.05 per 0.01 s, hip, knee, ankle)",
-               ylabel="return / unperturbed return", title="Random forces: relative performance")
+    ax_rel.set(
+        xlabel="sigma_F [N m] (p = 0.05 per 0.01 s, hip, knee, ankle)",
+        ylabel="return / unperturbed return",
+        title="Random forces: relative performance",
+    )
     ax_rel.legend(fontsize=8)
     fig.savefig(out, dpi=110)
     out.with_suffix(".md").write_text(summary_table(groups) + "\n")

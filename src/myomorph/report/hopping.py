@@ -19,8 +19,10 @@ def plot_traces(paths: list[str | Path], out: str | Path) -> Path:
     loaded = [load_trace(p) for p in paths]
     if not loaded:
         raise ValueError("hop-traces: no trace files given")
-    labels = [str(meta.get("env", meta.get("run", i))).split("-")[-2] if "env" in meta else str(i)
-              for i, (_, meta) in enumerate(loaded)]
+    labels = [
+        str(meta.get("env", meta.get("run", i))).split("-")[-2] if "env" in meta else str(i)
+        for i, (_, meta) in enumerate(loaded)
+    ]
     fig = new_figure(figsize=(12, 2.6 * len(loaded)), layout="constrained")
     axes = fig.subplots(len(loaded), 1, squeeze=False)[:, 0]
     for ax, (trace, meta), label in zip(axes, loaded, labels):
@@ -31,13 +33,17 @@ def plot_traces(paths: list[str | Path], out: str | Path) -> Path:
             if i:
                 ax.axvline(start * trace.dt, color="k", ls="--", lw=0.8)
             if i < len(hops):
-                ax.text(start * trace.dt, 1.0, f" {hops[i]} hops", transform=ax.get_xaxis_transform(),
-                        va="top", fontsize=8)
+                ax.text(
+                    start * trace.dt, 1.0, f" {hops[i]} hops", transform=ax.get_xaxis_transform(), va="top", fontsize=8
+                )
         pushed = np.nonzero(trace.pushes)[0]
         if pushed.size:
             ax.plot(pushed * trace.dt, np.full(pushed.size, trace.com_height.min()), "|", color="k", ms=6)
-        ax.set(title=f"{meta.get('run', '')} ({meta.get('env', '')}, sigma {meta.get('sigma', 0):g}): "
-                     f"returns {' '.join(f'{r:.0f}' for r in trace.returns)}",
-               xlabel="time [s] (episodes back to back; dashed: reset)", ylabel="COM height [m]")
+        ax.set(
+            title=f"{meta.get('run', '')} ({meta.get('env', '')}, sigma {meta.get('sigma', 0):g}): "
+            f"returns {' '.join(f'{r:.0f}' for r in trace.returns)}",
+            xlabel="time [s] (episodes back to back; dashed: reset)",
+            ylabel="COM height [m]",
+        )
     fig.savefig(out, dpi=110)
     return Path(out)

@@ -85,8 +85,7 @@ def plot_hpo(search_dir: str | Path, out: str | Path | None = None, iterations=I
         ax.set_xticklabels([n.split(".")[-1] for n in names], fontsize=7)
         ax.set_yticklabels([])
         ax.set_title(f"iteration {it['iteration'] + 1}", fontsize=9)
-    fig.suptitle("radius: log10 of the value over the range sampled; colour: score relative to the best",
-                 fontsize=8)
+    fig.suptitle("radius: log10 of the value over the range sampled; colour: score relative to the best", fontsize=8)
     paths.append(default_out(search_dir, out_dir / "hpo_radar.png", "hpo_radar.png"))
     fig.savefig(paths[-1], dpi=90)
     return paths

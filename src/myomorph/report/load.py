@@ -176,9 +176,15 @@ def _run_data(run_dir: Path, run_id: str, seed: int, cell: dict) -> RunData:
             error = store.read_json(run_dir / store.ERROR)
         except store.CorruptFile as exc:
             error = {"type": "CorruptFile", "message": str(exc)}
-    return RunData(run_id, run_dir, seed, cell, status,
-                   result=store.read_json(run_dir / store.RESULT) if status == "done" else None,
-                   error=error)
+    return RunData(
+        run_id,
+        run_dir,
+        seed,
+        cell,
+        status,
+        result=store.read_json(run_dir / store.RESULT) if status == "done" else None,
+        error=error,
+    )
 
 
 def load_sweep(sweep_dir: Path) -> SweepData:
@@ -190,17 +196,16 @@ def load_sweep(sweep_dir: Path) -> SweepData:
         raise FileNotFoundError(f"no sweep directory {sweep_dir}")
     if (sweep_dir / store.CONFIG).is_file():  # one run's directory (e.g. ``myomorph train``)
         rec = store.read_json(sweep_dir / store.CONFIG)
-        run = _run_data(sweep_dir, rec.get("run_id", sweep_dir.name), rec["seed"],
-                        rec.get("cell", {}))
-        return SweepData(sweep_dir, sweep_dir.name, "", rec.get("learner", "?"), [],
-                         dict(rec.get("report", {})), [run], [])
+        run = _run_data(sweep_dir, rec.get("run_id", sweep_dir.name), rec["seed"], rec.get("cell", {}))
+        return SweepData(
+            sweep_dir, sweep_dir.name, "", rec.get("learner", "?"), [], dict(rec.get("report", {})), [run], []
+        )
     on_disk = sorted(p.name for p in sweep_dir.iterdir() if (p / store.CONFIG).is_file())
     sweep = store.read_json(sweep_dir / "sweep.json")
     runs = []
     if sweep is not None:
         for entry in sweep["runs"]:
-            runs.append(_run_data(sweep_dir / entry["run_id"], entry["run_id"], entry["seed"],
-                                  entry["cell"]))
+            runs.append(_run_data(sweep_dir / entry["run_id"], entry["run_id"], entry["seed"], entry["cell"]))
         listed = {entry["run_id"] for entry in sweep["runs"]}
         extra = [d for d in on_disk if d not in listed]
         axes, meta = list(sweep.get("axes", [])), sweep
@@ -211,9 +216,16 @@ def load_sweep(sweep_dir: Path) -> SweepData:
         extra, axes = [], []
         for run in runs:
             axes += [a for a in run.cell if a not in axes]
-        meta = {"learner": store.read_json(sweep_dir / on_disk[0] / store.CONFIG)["learner"]
-                } if runs else {}
+        meta = {"learner": store.read_json(sweep_dir / on_disk[0] / store.CONFIG)["learner"]} if runs else {}
     if not runs:
         raise FileNotFoundError(f"no runs in {sweep_dir} (give a sweep directory OUT/<name>)")
-    return SweepData(sweep_dir, meta.get("name", sweep_dir.name), meta.get("description", ""),
-                     meta.get("learner", "?"), axes, dict(meta.get("report", {})), runs, extra)
+    return SweepData(
+        sweep_dir,
+        meta.get("name", sweep_dir.name),
+        meta.get("description", ""),
+        meta.get("learner", "?"),
+        axes,
+        dict(meta.get("report", {})),
+        runs,
+        extra,
+    )

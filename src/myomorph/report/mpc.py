@@ -42,7 +42,12 @@ def plot_sweep(sweep_dir, out=None, by: str = "morphology") -> Path:
             colour = colour_for(label, labels)
             ax.plot(t, mean, color=colour, label=f"{label} (n={len(arr)})")
             ax.fill_between(t, np.maximum(mean - std, 1e-12), mean + std, color=colour, alpha=0.2)
-        ax.set(title=", ".join(f"{k}={v}" for k, v in panel) or "all", xlabel="time [s]", ylabel="cost so far", yscale="log")
+        ax.set(
+            title=", ".join(f"{k}={v}" for k, v in panel) or "all",
+            xlabel="time [s]",
+            ylabel="cost so far",
+            yscale="log",
+        )
         ax.legend(fontsize=7)
     fig.suptitle(f"{sweep_dir.name}: MPC cost over time on the plant, mean +- std (ddof=0) over seeds")
     out = default_out(sweep_dir, out, "mpc_cost_over_time.png")

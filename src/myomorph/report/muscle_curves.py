@@ -17,8 +17,9 @@ from myomorph.morphologies.curves import force_length, force_passive, force_velo
 from myomorph.report.figure import new_figure
 
 
-def curve_data(lmin: float = 0.5, lmax: float = 1.6, fvmax: float = 1.2, fpmax: float = 1.3,
-               n: int = 401) -> dict[str, np.ndarray]:
+def curve_data(
+    lmin: float = 0.5, lmax: float = 1.6, fvmax: float = 1.2, fpmax: float = 1.3, n: int = 401
+) -> dict[str, np.ndarray]:
     """The plotted samples: ``L``, ``V`` and ``fl_<family>``, ``fp_<family>``, ``fv``."""
     L = np.linspace(0.3, 1.9, n)
     V = np.linspace(-1.2, 1.0, n)

@@ -19,8 +19,18 @@ PAPER_COLOURS = {
     "lowpass-slow": "#b07aa1",  # purple
     "lowpass-fast": "#59a14f",  # green
 }
-FALLBACK_COLOURS = ("#f28e2b", "#76b7b2", "#edc948", "#9c755f", "#bab0ac", "#17becf",
-                    "#8c564b", "#7f7f7f", "#bcbd22", "#1f77b4")
+FALLBACK_COLOURS = (
+    "#f28e2b",
+    "#76b7b2",
+    "#edc948",
+    "#9c755f",
+    "#bab0ac",
+    "#17becf",
+    "#8c564b",
+    "#7f7f7f",
+    "#bcbd22",
+    "#1f77b4",
+)
 MAX_POINTS = 300
 
 STATISTICS = {
@@ -87,8 +97,17 @@ def _seed_counts(counts: list[int]) -> str:
     return f"{counts[0]}–{counts[-1]} seeds"
 
 
-def learning_curves(sweep: SweepData, metric: str, x: str, statistic: str, path: Path, *,
-                    lines: str | None, panels: list[str], logy: bool = False) -> Path:
+def learning_curves(
+    sweep: SweepData,
+    metric: str,
+    x: str,
+    statistic: str,
+    path: Path,
+    *,
+    lines: str | None,
+    panels: list[str],
+    logy: bool = False,
+) -> Path:
     """One figure: a panel per combination of ``panels`` axes, a line per ``lines`` value."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -105,8 +124,11 @@ def learning_curves(sweep: SweepData, metric: str, x: str, statistic: str, path:
     for ax, key in zip(axes, panel_keys):
         where = dict(zip(panels, key))
         for value in line_values:
-            match = [c for c in cells if all(c.cell.get(a) == v for a, v in where.items())
-                     and (lines is None or c.cell.get(lines) == value)]
+            match = [
+                c
+                for c in cells
+                if all(c.cell.get(a) == v for a, v in where.items()) and (lines is None or c.cell.get(lines) == value)
+            ]
             if not match:
                 continue
             cell: Cell = match[0]
@@ -114,8 +136,7 @@ def learning_curves(sweep: SweepData, metric: str, x: str, statistic: str, path:
             notes = [f"n={len(curves[1]) if curves else 0}"]
             notes += [f"{len(cell.failed)} failed"] if cell.failed else []
             notes += [f"{len(cell.incomplete)} unfinished"] if cell.incomplete else []
-            name = "all" if lines is None else (value if isinstance(value, str)
-                                                 else f"{lines}={value}")
+            name = "all" if lines is None else (value if isinstance(value, str) else f"{lines}={value}")
             label = f"{name} ({', '.join(notes)})"
             colour = colour_for(value, line_values)
             if curves is None:
@@ -132,7 +153,7 @@ def learning_curves(sweep: SweepData, metric: str, x: str, statistic: str, path:
         ax.set_ylabel(metric)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    for ax in axes[len(panel_keys):]:
+    for ax in axes[len(panel_keys) :]:
         ax.set_visible(False)
     values = np.concatenate(positive) if positive else np.array([])
     logy = logy and len(values) > 0 and bool(np.all(values > 0))
@@ -144,7 +165,9 @@ def learning_curves(sweep: SweepData, metric: str, x: str, statistic: str, path:
     if logy:
         axes[0].set_yscale("log")
         axes[0].set_ylim(bottom=floor)
-    fig.suptitle(f"{sweep.name}: {metric}\n{STATISTICS[statistic]} over "
-                 f"{_seed_counts(n_done)} (n per line in legend)", fontsize=11)
+    fig.suptitle(
+        f"{sweep.name}: {metric}\n{STATISTICS[statistic]} over {_seed_counts(n_done)} (n per line in legend)",
+        fontsize=11,
+    )
     fig.savefig(path, dpi=110)
     return path

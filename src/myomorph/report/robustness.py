@@ -38,8 +38,12 @@ def plot_trajectories(by_label: dict[str, list[Rollouts]], out: Path, goals_show
                 for j, ls in zip(range(cond.joints.shape[2]), ("-", ":")):
                     ax_q.plot(t, cond.joints[g, :, j], ls=ls, color=c, lw=1.0)
                     ax_q.plot(t, base.joints[g, :, j], ls="--", color=c, lw=0.5, alpha=0.6)
-            ax_xy.set(title=f"{label}: hand paths, {cond.name} (dashed: no load)", xlabel="y [m]",
-                      ylabel="height -x [m]", aspect="equal")
+            ax_xy.set(
+                title=f"{label}: hand paths, {cond.name} (dashed: no load)",
+                xlabel="y [m]",
+                ylabel="height -x [m]",
+                aspect="equal",
+            )
             ax_q.set(title=f"{label}: joints (solid shoulder, dotted elbow)", xlabel="time [s]", ylabel="angle [rad]")
     fig.suptitle(f"Fixed-goal reaching under loads never seen in training ({goals_shown} goals shown)")
     fig.savefig(out, dpi=110)
@@ -68,5 +72,6 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology",
     if not best:
         raise FileNotFoundError(f"no run in {sweep_dir} has robustness.npz (set 'robustness' in the spec)")
     out = default_out(sweep_dir, out, "robustness.png")
-    return plot_trajectories({label: load(run / "robustness.npz") for label, (_, run) in best.items()}, out,
-                             goals_shown=goals)
+    return plot_trajectories(
+        {label: load(run / "robustness.npz") for label, (_, run) in best.items()}, out, goals_shown=goals
+    )

@@ -35,7 +35,8 @@ def plot_sweep(sweep_dir, out=None, by: str = "morphology", force_key: str = "hi
         key = "F = (" + ", ".join(f"{f:g}" for f in force) + ") N"
         windows[key] = tuple(record["config"].get("hip_force_window", (0.45, 0.5)))
         groups[key][str(record["cell"].get(by, record["config"].get(by, "run")))].append(
-            (data["hip_height"], data["cost_over_time"]))
+            (data["hip_height"], data["cost_over_time"])
+        )
     if not groups:
         raise FileNotFoundError(f"no MPC run in {sweep_dir} has mpc_trajectory.npz with hip_height")
     columns = sorted(groups)
@@ -48,7 +49,7 @@ def plot_sweep(sweep_dir, out=None, by: str = "morphology", force_key: str = "hi
             runs = groups[key][label]
             n = min(len(h) for h, _ in runs)
             heights = np.array([h[:n] for h, _ in runs])
-            costs = np.array([k[:n - 1] for _, k in runs])
+            costs = np.array([k[: n - 1] for _, k in runs])
             t = dt * np.arange(n)
             for h in heights:
                 axes[0, c].plot(t, h, color=colour, lw=0.5, alpha=0.4)

@@ -16,5 +16,14 @@ from myomorph.rl.play import Policy, evaluate, load_policy
 from myomorph.rl.run import run_training
 from myomorph.rl.trainer import train
 
-__all__ = ["MPOAgent", "MPOConfig", "Policy", "TrainSchedule", "evaluate", "load_policy",
-           "pendulum_config", "run_training", "train"]
+__all__ = [
+    "MPOAgent",
+    "MPOConfig",
+    "Policy",
+    "TrainSchedule",
+    "evaluate",
+    "load_policy",
+    "pendulum_config",
+    "run_training",
+    "train",
+]

@@ -39,8 +39,14 @@ class MPOAgent:
         num_envs: environments feeding ``observe`` (defaults to ``config.num_envs``).
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, config: MPOConfig,
-                 seed: int | np.random.SeedSequence = 0, num_envs: int | None = None) -> None:
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        config: MPOConfig,
+        seed: int | np.random.SeedSequence = 0,
+        num_envs: int | None = None,
+    ) -> None:
         self.config = config
         self.obs_dim, self.act_dim = obs_dim, act_dim
         self.num_envs = num_envs or config.num_envs
@@ -49,8 +55,7 @@ class MPOAgent:
         init_seq, explore_seq, update_seq, replay_seq = seq.spawn(4)
 
         self.obs_normalizer = MeanStd((obs_dim,), config.observation_clip, device=self.device)
-        self.return_normalizer = (ReturnNormalizer(config.discount, self.device)
-                                  if config.return_normalizer else None)
+        self.return_normalizer = ReturnNormalizer(config.discount, self.device) if config.return_normalizer else None
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(init_seq.generate_state(1, np.uint64)[0]))
             model = ActorCritic(obs_dim, act_dim, config, self.return_normalizer)
@@ -58,9 +63,15 @@ class MPOAgent:
         self.actor_updater = MPOActorUpdater(self.model.actor, act_dim, config)
         self.critic_updater = ExpectedSarsaUpdater(self.model.critic)
         self.updater = MPOUpdater(self.model, self.actor_updater, config)
-        self.replay = NStepReplay(config.buffer_size, self.num_envs, obs_dim, act_dim,
-                                  config.n_step, config.discount,
-                                  np.random.Generator(np.random.PCG64(replay_seq)))
+        self.replay = NStepReplay(
+            config.buffer_size,
+            self.num_envs,
+            obs_dim,
+            act_dim,
+            config.n_step,
+            config.discount,
+            np.random.Generator(np.random.PCG64(replay_seq)),
+        )
         self.explore_gen = _torch_generator(explore_seq, self.device)
         self.update_gen = _torch_generator(update_seq, self.device)
         self.steps = 0
@@ -86,9 +97,15 @@ class MPOAgent:
         return loc.cpu().numpy()
 
     # ------------------------------------------------------------------------- learning
-    def observe(self, obs: np.ndarray, actions: np.ndarray, next_obs: np.ndarray,
-                rewards: np.ndarray, terminated: np.ndarray,
-                truncated: np.ndarray) -> dict[str, float] | None:
+    def observe(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        next_obs: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+    ) -> dict[str, float] | None:
         """Stores one vector step and runs an update block when the schedule says so.
 
         Returns:
@@ -100,8 +117,7 @@ class MPOAgent:
             self.return_normalizer.record(rewards)
         self.steps += len(obs)
         cfg = self.config
-        if (self.steps >= cfg.steps_before_batches
-                and self.steps - self.last_update_steps >= cfg.steps_between_batches):
+        if self.steps >= cfg.steps_before_batches and self.steps - self.last_update_steps >= cfg.steps_between_batches:
             self.last_update_steps = self.steps
             return self.update()
         return None
@@ -159,12 +175,16 @@ class MPOAgent:
     def state_dict(self, include_replay: bool = True) -> dict[str, Any]:
         """Everything needed to continue bit-identically (replay optional)."""
         state = dict(
-            model=self.model.state_dict(), updater=self.updater.state_dict(),
+            model=self.model.state_dict(),
+            updater=self.updater.state_dict(),
             obs_normalizer=self.obs_normalizer.state_dict(),
-            return_normalizer=(self.return_normalizer.state_dict()
-                               if self.return_normalizer is not None else None),
-            explore_gen=self.explore_gen.get_state(), update_gen=self.update_gen.get_state(),
-            steps=self.steps, last_update_steps=self.last_update_steps, updates=self.updates)
+            return_normalizer=(self.return_normalizer.state_dict() if self.return_normalizer is not None else None),
+            explore_gen=self.explore_gen.get_state(),
+            update_gen=self.update_gen.get_state(),
+            steps=self.steps,
+            last_update_steps=self.last_update_steps,
+            updates=self.updates,
+        )
         if include_replay:
             state["replay"] = self.replay.state_dict()
         return state

@@ -25,13 +25,13 @@ def _check_env(env_id: str, env_kwargs: dict) -> None:
     if env_id not in gym.registry:
         close = difflib.get_close_matches(env_id, list(gym.registry), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise ValueError(f"unknown env id {env_id!r}{hint} (`myomorph envs` lists the "
-                         "myomorph envs)")
+        raise ValueError(f"unknown env id {env_id!r}{hint} (`myomorph envs` lists the myomorph envs)")
     try:
         make_env(env_id, env_kwargs).close()
     except Exception as exc:  # noqa: BLE001 - whatever the env rejects, say so in one line
-        raise ValueError(f"--env-kwargs {json.dumps(env_kwargs)}: cannot make {env_id} "
-                         f"({type(exc).__name__}: {exc})") from exc
+        raise ValueError(
+            f"--env-kwargs {json.dumps(env_kwargs)}: cannot make {env_id} ({type(exc).__name__}: {exc})"
+        ) from exc
 
 
 def _check_out(out: str) -> Path:
@@ -77,8 +77,9 @@ def _train(args) -> int:
     _check_env(args.env_id, env_kwargs)
     out = _check_out(args.out)
     try:
-        result = train(args.env_id, config, seed=args.seed, out_dir=out, env_kwargs=env_kwargs,
-                       verbose=True, **schedule.to_dict())
+        result = train(
+            args.env_id, config, seed=args.seed, out_dir=out, env_kwargs=env_kwargs, verbose=True, **schedule.to_dict()
+        )
     except RunLocked as exc:
         raise ValueError(str(exc)) from exc
     except OSError as exc:
@@ -87,8 +88,7 @@ def _train(args) -> int:
         raise
     mean, std = result["test_return_mean"], result["test_return_std"]
     score = f"{mean:.3f} +- {std:.3f}" if mean is not None else "- (no test episodes)"
-    print(f"final test return {score} after {result['steps']} steps "
-          f"({result['wall_time']:.0f} s); run in {args.out}")
+    print(f"final test return {score} after {result['steps']} steps ({result['wall_time']:.0f} s); run in {args.out}")
     return 0
 
 
@@ -115,8 +115,10 @@ def _play(args) -> int:
         else:
             video_dir = Path(tempfile.mkdtemp(prefix="myomorph-video-"))
     out = evaluate(run_dir, episodes=args.episodes, seed=args.seed, video_dir=video_dir)
-    print(f"score {out['score']:.3f} +- {out['std']:.3f} over {args.episodes} episodes "
-          f"(lengths {min(out['lengths'])}..{max(out['lengths'])})")
+    print(
+        f"score {out['score']:.3f} +- {out['std']:.3f} over {args.episodes} episodes "
+        f"(lengths {min(out['lengths'])}..{max(out['lengths'])})"
+    )
     if video_dir is not None:
         clips = sorted(video_dir.glob("*.mp4"))
         if clips:
@@ -145,5 +147,7 @@ def add_cli(subparsers) -> None:
     p.add_argument("run_dir")
     p.add_argument("--episodes", type=int, default=10)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--video", help="write one episode as this MP4 file (needs a renderer, e.g. MUJOCO_GL=egl, and imageio-ffmpeg)")
+    p.add_argument(
+        "--video", help="write one episode as this MP4 file (needs a renderer, e.g. MUJOCO_GL=egl, and imageio-ffmpeg)"
+    )
     p.set_defaults(func=_play)

@@ -212,11 +212,18 @@ def _validate(cfg: MPOConfig) -> None:
     check(cfg.activation in _ACTIVATIONS, f"activation must be one of {_ACTIVATIONS}")
     check(0 < cfg.std_min <= cfg.std_max, "need 0 < std_min <= std_max")
     check(cfg.observation_clip >= 0, "observation_clip must be >= 0")
-    for name in ("num_samples", "critic_num_samples", "batch_size", "batch_iterations",
-                 "n_step", "parallel", "sequential", "steps_between_batches"):
+    for name in (
+        "num_samples",
+        "critic_num_samples",
+        "batch_size",
+        "batch_iterations",
+        "n_step",
+        "parallel",
+        "sequential",
+        "steps_between_batches",
+    ):
         check(getattr(cfg, name) >= 1, f"{name} must be >= 1")
-    for name in ("epsilon", "epsilon_mean", "epsilon_std", "epsilon_penalty", "lr_actor",
-                 "lr_critic", "lr_dual"):
+    for name in ("epsilon", "epsilon_mean", "epsilon_std", "epsilon_penalty", "lr_actor", "lr_critic", "lr_dual"):
         check(getattr(cfg, name) > 0, f"{name} must be > 0")
     for name in ("clip_actor", "clip_critic", "steps_before_batches", "torch_threads"):
         check(getattr(cfg, name) >= 0, f"{name} must be >= 0")
@@ -224,8 +231,7 @@ def _validate(cfg: MPOConfig) -> None:
     check(0 <= cfg.discount < 1, "discount must be in [0, 1)")
     check(cfg.buffer_size >= cfg.num_envs, "buffer_size must hold one row of all envs")
     check(cfg.env_state in _ENV_STATE_MODES, f"env_state must be one of {_ENV_STATE_MODES}")
-    for name in ("initial_log_temperature", "initial_log_alpha_mean", "initial_log_alpha_std",
-                 "min_log_dual"):
+    for name in ("initial_log_temperature", "initial_log_alpha_mean", "initial_log_alpha_std", "min_log_dual"):
         check(math.isfinite(getattr(cfg, name)), f"{name} must be finite")
 
 
@@ -247,8 +253,7 @@ class TrainSchedule:
     """Epochs between two checkpoints (the last epoch is always checkpointed)."""
 
     def __post_init__(self) -> None:
-        for name, low in (("steps", 1), ("epoch_steps", 1), ("test_episodes", 0),
-                          ("checkpoint_every", 1)):
+        for name, low in (("steps", 1), ("epoch_steps", 1), ("test_episodes", 0), ("checkpoint_every", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise TypeError(f"TrainSchedule.{name} must be an int, got {value!r}")
@@ -265,8 +270,7 @@ class TrainSchedule:
         known = {f.name: f for f in fields(cls)}
         unknown = [key for key in values if key not in known]
         if unknown:
-            raise KeyError(f"unknown TrainSchedule key(s): {', '.join(map(repr, unknown))}; "
-                           f"known: {sorted(known)}")
+            raise KeyError(f"unknown TrainSchedule key(s): {', '.join(map(repr, unknown))}; known: {sorted(known)}")
         return cls(**{k: _coerce(known[k], v, cls.__name__) for k, v in values.items()})
 
 
@@ -279,8 +283,15 @@ def pendulum_config(**changes: Any) -> MPOConfig:
     Returns:
         A config that solves Pendulum-v1 within about 20k steps.
     """
-    base = dict(parallel=1, sequential=1, steps_before_batches=1000, steps_between_batches=50,
-                batch_iterations=50, batch_size=100, buffer_size=100_000)
+    base = dict(
+        parallel=1,
+        sequential=1,
+        steps_before_batches=1000,
+        steps_between_batches=50,
+        batch_iterations=50,
+        batch_size=100,
+        buffer_size=100_000,
+    )
     return MPOConfig.from_dict({**base, **changes})
 
 

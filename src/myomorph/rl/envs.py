@@ -45,11 +45,9 @@ def make_env(env: EnvSpec, env_kwargs: dict[str, Any] | None = None, **extra: An
         instance = env(**kwargs)
     if not isinstance(instance.action_space, spaces.Box):
         raise TypeError(f"MPO needs a Box action space, got {instance.action_space}")
-    if not np.all(np.isfinite(instance.action_space.low)) or not np.all(
-            np.isfinite(instance.action_space.high)):
+    if not np.all(np.isfinite(instance.action_space.low)) or not np.all(np.isfinite(instance.action_space.high)):
         raise ValueError("MPO needs finite action bounds to rescale [-1, 1] actions")
-    if not isinstance(instance.observation_space, spaces.Box) or len(
-            instance.observation_space.shape) != 1:
+    if not isinstance(instance.observation_space, spaces.Box) or len(instance.observation_space.shape) != 1:
         instance = gym.wrappers.FlattenObservation(instance)
     return instance
 
@@ -84,24 +82,35 @@ class EnvGroup(gym.Env):
         self.act_dim = int(first.action_space.shape[0])
         box = lambda *shape: spaces.Box(-np.inf, np.inf, shape, np.float32)  # noqa: E731
         flags = spaces.Box(0, 1, (count,), np.uint8)
-        self.observation_space = spaces.Dict(dict(
-            obs=box(count, self.obs_dim), next_obs=box(count, self.obs_dim),
-            reward=box(count), terminated=flags, truncated=flags))
+        self.observation_space = spaces.Dict(
+            dict(
+                obs=box(count, self.obs_dim),
+                next_obs=box(count, self.obs_dim),
+                reward=box(count),
+                terminated=flags,
+                truncated=flags,
+            )
+        )
         self.action_space = spaces.Box(-np.inf, np.inf, (count, self.act_dim), np.float32)
         self._obs = np.zeros((count, self.obs_dim), np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Resets all K envs; env i gets the i-th seed spawned from ``seed``."""
         super().reset(seed=seed)
-        seeds = (np.random.SeedSequence(seed).generate_state(len(self.envs))
-                 if seed is not None else [None] * len(self.envs))
+        seeds = (
+            np.random.SeedSequence(seed).generate_state(len(self.envs)) if seed is not None else [None] * len(self.envs)
+        )
         for i, (env, s) in enumerate(zip(self.envs, seeds)):
             obs, _ = env.reset(seed=None if s is None else int(s))
             self._obs[i] = obs
         zeros = np.zeros(len(self.envs), np.uint8)
-        packet = dict(obs=self._obs.copy(), next_obs=self._obs.copy(),
-                      reward=np.zeros(len(self.envs), np.float32), terminated=zeros,
-                      truncated=zeros.copy())
+        packet = dict(
+            obs=self._obs.copy(),
+            next_obs=self._obs.copy(),
+            reward=np.zeros(len(self.envs), np.float32),
+            terminated=zeros,
+            truncated=zeros.copy(),
+        )
         return packet, {}
 
     def step(self, actions: np.ndarray):
@@ -119,8 +128,9 @@ class EnvGroup(gym.Env):
             if term or trunc:
                 obs, _ = env.reset()
             self._obs[i] = obs
-        packet = dict(obs=self._obs.copy(), next_obs=next_obs, reward=rewards,
-                      terminated=terminated, truncated=truncated)
+        packet = dict(
+            obs=self._obs.copy(), next_obs=next_obs, reward=rewards, terminated=terminated, truncated=truncated
+        )
         return packet, 0.0, False, False, {}
 
     def picklable(self) -> bool:
@@ -152,9 +162,9 @@ class EnvGroup(gym.Env):
             env.close()
 
 
-def make_vector_env(env: EnvSpec, parallel: int, sequential: int,
-                    env_kwargs: dict[str, Any] | None = None,
-                    context: str | None = None) -> gym.vector.VectorEnv:
+def make_vector_env(
+    env: EnvSpec, parallel: int, sequential: int, env_kwargs: dict[str, Any] | None = None, context: str | None = None
+) -> gym.vector.VectorEnv:
     """Builds the P x K training layout (see module docstring).
 
     Args:

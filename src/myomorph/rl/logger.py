@@ -14,11 +14,30 @@ LOG_NAME = "metrics.csv"
 """The log file of a run directory (``myomorph.rundir.store.METRICS``)."""
 
 COLUMNS = (
-    "step", "epoch", "time", "episodes",
-    "train_return_mean", "train_return_std", "train_return_min", "train_return_max",
-    "train_length_mean", "test_return_mean", "test_return_std", "test_length_mean",
-    "critic_loss", "q", "policy_loss", "kl_mean", "kl_std", "temperature", "alpha_mean",
-    "alpha_std", "penalty_temperature", "std", "updates", "steps_per_second",
+    "step",
+    "epoch",
+    "time",
+    "episodes",
+    "train_return_mean",
+    "train_return_std",
+    "train_return_min",
+    "train_return_max",
+    "train_length_mean",
+    "test_return_mean",
+    "test_return_std",
+    "test_length_mean",
+    "critic_loss",
+    "q",
+    "policy_loss",
+    "kl_mean",
+    "kl_std",
+    "temperature",
+    "alpha_mean",
+    "alpha_std",
+    "penalty_temperature",
+    "std",
+    "updates",
+    "steps_per_second",
 )
 """Columns of the log, in order. Train statistics cover the episodes that ended in the epoch;
 test statistics the epoch's deterministic test episodes. Losses and dual variables are means over
@@ -47,11 +66,14 @@ def read_log(path: str | Path) -> list[dict[str, str]]:
 
 def progress_line(row: dict[str, Any], total_steps: int, eta: float) -> str:
     """One line per epoch: steps, speed, returns and ETA."""
+
     def num(key: str) -> str:
         value = row.get(key)
-        return "-" if value is None or (isinstance(value, float) and math.isnan(value)) \
-            else f"{value:.1f}"
-    return (f"epoch {row['epoch']} | steps {row['step']}/{total_steps} "
-            f"| {row['steps_per_second']:.0f} steps/s | train {num('train_return_mean')} "
-            f"| test {num('test_return_mean')} +- {num('test_return_std')} "
-            f"| ETA {format_duration(eta)}")
+        return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.1f}"
+
+    return (
+        f"epoch {row['epoch']} | steps {row['step']}/{total_steps} "
+        f"| {row['steps_per_second']:.0f} steps/s | train {num('train_return_mean')} "
+        f"| test {num('test_return_mean')} +- {num('test_return_std')} "
+        f"| ETA {format_duration(eta)}"
+    )

@@ -40,8 +40,15 @@ class Actor(nn.Module):
         std_max: upper clamp of the std.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, sizes: tuple[int, ...] = (256, 256),
-                 activation: str = "relu", std_min: float = 1e-4, std_max: float = 1.0) -> None:
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        sizes: tuple[int, ...] = (256, 256),
+        activation: str = "relu",
+        std_min: float = 1e-4,
+        std_max: float = 1.0,
+    ) -> None:
         super().__init__()
         widths = (obs_dim,) + tuple(sizes)
         self.torso = nn.ModuleList(nn.Linear(a, b) for a, b in zip(widths[:-1], widths[1:]))
@@ -76,9 +83,14 @@ class Critic(nn.Module):
         return_normalizer: optional squashing of the output into the return range.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, sizes: tuple[int, ...] = (256, 256),
-                 activation: str = "relu",
-                 return_normalizer: ReturnNormalizer | None = None) -> None:
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        sizes: tuple[int, ...] = (256, 256),
+        activation: str = "relu",
+        return_normalizer: ReturnNormalizer | None = None,
+    ) -> None:
         super().__init__()
         first = nn.Linear(obs_dim + act_dim, sizes[0])  # default init as one layer
         self.w_obs = nn.Parameter(first.weight.detach()[:, :obs_dim].clone())
@@ -131,8 +143,7 @@ class Critic(nn.Module):
         bufs = self._buffers_many.get(key)
         if bufs is None:
             widths = [self.w_act.shape[0]] + [layer.out_features for layer in self.torso]
-            bufs = [torch.empty(rows, w, dtype=actions.dtype, device=actions.device)
-                    for w in widths]
+            bufs = [torch.empty(rows, w, dtype=actions.dtype, device=actions.device) for w in widths]
             self._buffers_many = {key: bufs}  # one geometry at a time
         h = torch.mm(actions.reshape(rows, act_dim), self.w_act.t(), out=bufs[0])
         h.view(n, b, -1).add_(F.linear(obs, self.w_obs, self.b_in))
@@ -155,13 +166,12 @@ class ActorCritic(nn.Module):
         return_normalizer: optional, shared by the online and target critic.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, config: MPOConfig,
-                 return_normalizer: ReturnNormalizer | None = None) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, config: MPOConfig, return_normalizer: ReturnNormalizer | None = None
+    ) -> None:
         super().__init__()
-        self.actor = Actor(obs_dim, act_dim, config.actor_sizes, config.activation,
-                           config.std_min, config.std_max)
-        self.critic = Critic(obs_dim, act_dim, config.critic_sizes, config.activation,
-                             return_normalizer)
+        self.actor = Actor(obs_dim, act_dim, config.actor_sizes, config.activation, config.std_min, config.std_max)
+        self.critic = Critic(obs_dim, act_dim, config.critic_sizes, config.activation, return_normalizer)
         self.target_actor = copy.deepcopy(self.actor)
         self.target_critic = copy.deepcopy(self.critic)
         self.target_critic.return_normalizer = return_normalizer  # shared, not copied
@@ -169,8 +179,7 @@ class ActorCritic(nn.Module):
             for p in net.parameters():
                 p.requires_grad_(False)
         self._online = [p for net in (self.actor, self.critic) for p in net.parameters()]
-        self._target = [p for net in (self.target_actor, self.target_critic)
-                        for p in net.parameters()]
+        self._target = [p for net in (self.target_actor, self.target_critic) for p in net.parameters()]
 
     @torch.no_grad()
     def update_targets(self, tau: float) -> None:

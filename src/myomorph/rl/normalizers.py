@@ -27,8 +27,9 @@ class MeanStd:
         device: torch device of the normalisation tensors.
     """
 
-    def __init__(self, shape: tuple[int, ...], clip: float = 0.0, min_std: float = 1e-2,
-                 device: str | torch.device = "cpu") -> None:
+    def __init__(
+        self, shape: tuple[int, ...], clip: float = 0.0, min_std: float = 1e-2, device: str | torch.device = "cpu"
+    ) -> None:
         self.shape = tuple(shape)
         self.clip = float(clip)
         self.min_std = float(min_std)
@@ -52,15 +53,21 @@ class MeanStd:
         """Accumulates a batch of observations of shape ``(batch, *shape)``."""
         values = np.asarray(values, np.float64).reshape((-1,) + self.shape)
         self._new_count, self._new_mean, self._new_m2 = _merge(
-            self._new_count, self._new_mean, self._new_m2,
-            len(values), values.mean(axis=0), values.var(axis=0) * len(values))
+            self._new_count,
+            self._new_mean,
+            self._new_m2,
+            len(values),
+            values.mean(axis=0),
+            values.var(axis=0) * len(values),
+        )
 
     def update(self) -> None:
         """Folds the recorded values into the statistics used by ``__call__``."""
         if self._new_count == 0:
             return
         self.count, self.mean, self.m2 = _merge(
-            self.count, self.mean, self.m2, self._new_count, self._new_mean, self._new_m2)
+            self.count, self.mean, self.m2, self._new_count, self._new_mean, self._new_m2
+        )
         self._new_count = 0
         self._new_mean = np.zeros(self.shape, np.float64)
         self._new_m2 = np.zeros(self.shape, np.float64)
@@ -79,9 +86,14 @@ class MeanStd:
 
     def state_dict(self) -> dict[str, Any]:
         """Returns every number needed to continue exactly."""
-        return dict(count=self.count, mean=self.mean.copy(), m2=self.m2.copy(),
-                    new_count=self._new_count, new_mean=self._new_mean.copy(),
-                    new_m2=self._new_m2.copy())
+        return dict(
+            count=self.count,
+            mean=self.mean.copy(),
+            m2=self.m2.copy(),
+            new_count=self._new_count,
+            new_mean=self._new_mean.copy(),
+            new_m2=self._new_m2.copy(),
+        )
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restores ``state_dict()`` output."""
@@ -94,8 +106,9 @@ class MeanStd:
         self._refresh()
 
 
-def _merge(n_a: int, mean_a: np.ndarray, m2_a: np.ndarray, n_b: int, mean_b: np.ndarray,
-           m2_b: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+def _merge(
+    n_a: int, mean_a: np.ndarray, m2_a: np.ndarray, n_b: int, mean_b: np.ndarray, m2_b: np.ndarray
+) -> tuple[int, np.ndarray, np.ndarray]:
     """Merges two (count, mean, sum of squared deviations) summaries."""
     if n_a == 0:
         return n_b, np.array(mean_b, np.float64), np.array(m2_b, np.float64)
@@ -150,15 +163,14 @@ class ReturnNormalizer:
         return self._low + torch.sigmoid(raw) * (self._high - self._low)
 
     def _refresh(self) -> None:
-        self._low = torch.tensor(self.coefficient * self.min_reward, dtype=torch.float32,
-                                 device=self.device)
-        self._high = torch.tensor(self.coefficient * self.max_reward, dtype=torch.float32,
-                                  device=self.device)
+        self._low = torch.tensor(self.coefficient * self.min_reward, dtype=torch.float32, device=self.device)
+        self._high = torch.tensor(self.coefficient * self.max_reward, dtype=torch.float32, device=self.device)
 
     def state_dict(self) -> dict[str, Any]:
         """Returns every number needed to continue exactly."""
-        return dict(min_reward=self.min_reward, max_reward=self.max_reward,
-                    new_min=self._new_min, new_max=self._new_max)
+        return dict(
+            min_reward=self.min_reward, max_reward=self.max_reward, new_min=self._new_min, new_max=self._new_max
+        )
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restores ``state_dict()`` output."""

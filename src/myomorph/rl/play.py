@@ -30,8 +30,9 @@ class Policy:
         settings: the run's settings (env id, env kwargs, seed, agent config).
     """
 
-    def __init__(self, agent: MPOAgent, settings: dict[str, Any],
-                 action_low: np.ndarray, action_high: np.ndarray) -> None:
+    def __init__(
+        self, agent: MPOAgent, settings: dict[str, Any], action_low: np.ndarray, action_high: np.ndarray
+    ) -> None:
         self.agent = agent
         self.settings = settings
         self._rescale = ActionRescaler(gym.spaces.Box(action_low, action_high, dtype=np.float64))
@@ -62,18 +63,23 @@ def load_policy(run_dir: str | Path) -> Policy:
     """
     header, model, normalizer = read_policy_file(Path(run_dir) / POLICY)
     settings = header["settings"]
-    config = MPOConfig.from_dict(dict(settings["agent"], device="cpu", buffer_size=1,
-                                      parallel=1, sequential=1))
+    config = MPOConfig.from_dict(dict(settings["agent"], device="cpu", buffer_size=1, parallel=1, sequential=1))
     agent = MPOAgent(header["obs_dim"], header["act_dim"], config, num_envs=1)
     agent.model.load_state_dict(model)
     agent.obs_normalizer.load_state_dict(normalizer)
-    return Policy(agent, settings, np.asarray(header["action_low"], np.float64),
-                  np.asarray(header["action_high"], np.float64))
+    return Policy(
+        agent, settings, np.asarray(header["action_low"], np.float64), np.asarray(header["action_high"], np.float64)
+    )
 
 
-def evaluate(run_dir: str | Path, episodes: int = 10, seed: int = 0,
-             env: EnvSpec | None = None, env_kwargs: dict[str, Any] | None = None,
-             video_dir: str | Path | None = None) -> dict[str, Any]:
+def evaluate(
+    run_dir: str | Path,
+    episodes: int = 10,
+    seed: int = 0,
+    env: EnvSpec | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    video_dir: str | Path | None = None,
+) -> dict[str, Any]:
     """Scores the trained policy of a run on fresh, seeded episodes.
 
     Args:
@@ -103,8 +109,9 @@ def evaluate(run_dir: str | Path, episodes: int = 10, seed: int = 0,
     finally:
         instance.close()
     video = record_video(policy, env, env_kwargs, video_dir, seed) if video_dir else None
-    return dict(score=float(np.mean(returns)), std=float(np.std(returns)),
-                returns=returns, lengths=lengths, video=video)
+    return dict(
+        score=float(np.mean(returns)), std=float(np.std(returns)), returns=returns, lengths=lengths, video=video
+    )
 
 
 def _is_registered(env_id: str) -> bool:
@@ -122,8 +129,9 @@ def renderer_problem(env: EnvSpec, env_kwargs: dict[str, Any] | None = None) -> 
         import imageio.v2  # noqa: F401
         import imageio_ffmpeg  # noqa: F401
     except ImportError:
-        return ("video recording needs imageio and imageio-ffmpeg (pip install 'myomorph[video]'); "
-                "they are not installed")
+        return (
+            "video recording needs imageio and imageio-ffmpeg (pip install 'myomorph[video]'); they are not installed"
+        )
     try:
         instance = make_env(env, env_kwargs, render_mode="rgb_array")
         try:
@@ -134,16 +142,19 @@ def renderer_problem(env: EnvSpec, env_kwargs: dict[str, Any] | None = None) -> 
     except Exception as error:  # noqa: BLE001 - report any renderer failure
         gl = os.environ.get("MUJOCO_GL", "<unset>")
         libs = {name: ctypes.util.find_library(name) is not None for name in ("EGL", "OSMesa")}
-        return (f"rendering failed ({type(error).__name__}: {error}); MUJOCO_GL={gl}; "
-                f"libEGL found: {libs['EGL']}, libOSMesa found: {libs['OSMesa']}. For MuJoCo "
-                "envs try MUJOCO_GL=egl (GPU or Mesa EGL) or MUJOCO_GL=osmesa.")
+        return (
+            f"rendering failed ({type(error).__name__}: {error}); MUJOCO_GL={gl}; "
+            f"libEGL found: {libs['EGL']}, libOSMesa found: {libs['OSMesa']}. For MuJoCo "
+            "envs try MUJOCO_GL=egl (GPU or Mesa EGL) or MUJOCO_GL=osmesa."
+        )
     if frame is None:
         return "the env returned no frame for render_mode='rgb_array'"
     return None
 
 
-def record_video(policy: Policy, env: EnvSpec, env_kwargs: dict[str, Any] | None,
-                 video_dir: str | Path, seed: int = 0) -> str | None:
+def record_video(
+    policy: Policy, env: EnvSpec, env_kwargs: dict[str, Any] | None, video_dir: str | Path, seed: int = 0
+) -> str | None:
     """Records one deterministic episode as ``video_dir/episode.mp4`` (imageio with ffmpeg, at the
     env's control rate, from the env's own camera: the Biped's tracking camera); returns the
     folder, or None with a warning."""

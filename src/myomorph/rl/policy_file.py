@@ -38,19 +38,20 @@ def save_policy_file(path: str | Path, agent: Any, settings: dict, spaces: dict)
             tensors[f"obs_normalizer.{key}"] = torch.from_numpy(np.array(value))
         else:
             normalizer[key] = value.item() if isinstance(value, np.generic) else value
-    header = dict(settings=settings, obs_dim=int(spaces["obs_dim"]),
-                  act_dim=int(spaces["act_dim"]),
-                  action_low=np.asarray(spaces["action_low"], np.float64).tolist(),
-                  action_high=np.asarray(spaces["action_high"], np.float64).tolist(),
-                  obs_normalizer=normalizer)
+    header = dict(
+        settings=settings,
+        obs_dim=int(spaces["obs_dim"]),
+        act_dim=int(spaces["act_dim"]),
+        action_low=np.asarray(spaces["action_low"], np.float64).tolist(),
+        action_high=np.asarray(spaces["action_high"], np.float64).tolist(),
+        obs_normalizer=normalizer,
+    )
     buffer = io.BytesIO()
-    torch.save({"format": FORMAT, "header": json.dumps(store.to_jsonable(header)),
-                "tensors": tensors}, buffer)
+    torch.save({"format": FORMAT, "header": json.dumps(store.to_jsonable(header)), "tensors": tensors}, buffer)
     store.atomic_write_bytes(Path(path), buffer.getvalue())
 
 
-def read_policy_file(path: str | Path) -> tuple[dict, dict[str, torch.Tensor],
-                                                dict[str, Any]]:
+def read_policy_file(path: str | Path) -> tuple[dict, dict[str, torch.Tensor], dict[str, Any]]:
     """``(header, model state dict, observation normaliser state)`` of a policy file.
 
     Raises:
@@ -59,21 +60,21 @@ def read_policy_file(path: str | Path) -> tuple[dict, dict[str, torch.Tensor],
     """
     path = Path(path)
     if not path.is_file():
-        raise PolicyFileError(f"no policy file {path} (every MPO run writes one with its "
-                              "checkpoints)")
+        raise PolicyFileError(f"no policy file {path} (every MPO run writes one with its checkpoints)")
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - refused or unreadable: never unpickled freely
         first = " ".join(str(exc).split())[:300]
-        raise PolicyFileError(f"{path}: refused, not a weights-only policy file "
-                              f"({type(exc).__name__}: {first})") from exc
+        raise PolicyFileError(
+            f"{path}: refused, not a weights-only policy file ({type(exc).__name__}: {first})"
+        ) from exc
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise PolicyFileError(f"{path}: not a myomorph policy file")
     header = json.loads(data["header"])
     tensors = data["tensors"]
-    model = {k[len("model."):]: v for k, v in tensors.items() if k.startswith("model.")}
+    model = {k[len("model.") :]: v for k, v in tensors.items() if k.startswith("model.")}
     normalizer = dict(header["obs_normalizer"])
     for key, value in tensors.items():
         if key.startswith("obs_normalizer."):
-            normalizer[key[len("obs_normalizer."):]] = value.numpy()
+            normalizer[key[len("obs_normalizer.") :]] = value.numpy()
     return header, model, normalizer

@@ -37,8 +37,16 @@ class NStepReplay:
         rng: numpy generator used for sampling (its state is checkpointed).
     """
 
-    def __init__(self, capacity: int, num_envs: int, obs_dim: int, act_dim: int, n_step: int,
-                 discount: float, rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        capacity: int,
+        num_envs: int,
+        obs_dim: int,
+        act_dim: int,
+        n_step: int,
+        discount: float,
+        rng: np.random.Generator,
+    ) -> None:
         if capacity < num_envs:
             raise ValueError("replay capacity must be at least num_envs")
         self.rows = capacity // num_envs
@@ -59,8 +67,15 @@ class NStepReplay:
     def __len__(self) -> int:
         return self.size * self.num_envs
 
-    def store(self, obs: np.ndarray, actions: np.ndarray, next_obs: np.ndarray,
-              rewards: np.ndarray, terminated: np.ndarray, truncated: np.ndarray) -> None:
+    def store(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        next_obs: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+    ) -> None:
         """Adds one transition per environment.
 
         Args:
@@ -111,16 +126,24 @@ class NStepReplay:
         """
         flat = self.rng.integers(self.size * self.num_envs, size=batch_size)
         rows, cols = np.divmod(flat, self.num_envs)
-        return dict(obs=self.obs[rows, cols], actions=self.actions[rows, cols],
-                    next_obs=self.next_obs[rows, cols], rewards=self.rewards[rows, cols],
-                    discounts=self.discounts[rows, cols])
+        return dict(
+            obs=self.obs[rows, cols],
+            actions=self.actions[rows, cols],
+            next_obs=self.next_obs[rows, cols],
+            rewards=self.rewards[rows, cols],
+            discounts=self.discounts[rows, cols],
+        )
 
     _ARRAYS = ("obs", "actions", "next_obs", "rewards", "discounts", "resets")
 
     def state_dict(self) -> dict[str, Any]:
         """Returns the stored rows (as tensors, for compact ``torch.save``) and counters."""
-        return dict(index=self.index, size=self.size, rng=self.rng.bit_generator.state,
-                    **{k: torch.from_numpy(getattr(self, k)[:self.size]) for k in self._ARRAYS})
+        return dict(
+            index=self.index,
+            size=self.size,
+            rng=self.rng.bit_generator.state,
+            **{k: torch.from_numpy(getattr(self, k)[: self.size]) for k in self._ARRAYS},
+        )
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restores ``state_dict()`` output into a buffer of the same geometry."""

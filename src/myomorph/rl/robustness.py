@@ -50,8 +50,15 @@ class Rollouts:
     dt: float = 0.01  # the control step (s)
 
 
-def run_goals(policy, env_id: str, env_kwargs: dict, goals: np.ndarray, load: dict | None = None,
-              steps: int | None = None, seed: int = 0) -> Rollouts:
+def run_goals(
+    policy,
+    env_id: str,
+    env_kwargs: dict,
+    goals: np.ndarray,
+    load: dict | None = None,
+    steps: int | None = None,
+    seed: int = 0,
+) -> Rollouts:
     """Roll a policy (obs -> action) out once per goal, optionally under a load."""
     env = gym.make(env_id, **(env_kwargs or {}))
     if load:
@@ -94,12 +101,15 @@ def load(path: Path) -> list[Rollouts]:
     """What :func:`save` wrote."""
     data = np.load(path)
     fields = ("goals", "hand", "joints", "returns", "final_distance", "diverged")
-    return [Rollouts(str(name), *(data[f"{i}_{k}"] for k in fields), float(data["dt"][i]))
-            for i, name in enumerate(data["names"])]
+    return [
+        Rollouts(str(name), *(data[f"{i}_{k}"] for k in fields), float(data["dt"][i]))
+        for i, name in enumerate(data["names"])
+    ]
 
 
-def evaluate_run(train_dir: Path, loads: list[dict], n_goals: int = 10, goal_seed: int = 0,
-                 steps: int | None = None) -> list[Rollouts]:
+def evaluate_run(
+    train_dir: Path, loads: list[dict], n_goals: int = 10, goal_seed: int = 0, steps: int | None = None
+) -> list[Rollouts]:
     """A trained run's policy on the fixed goals, without a load and with each of ``loads``."""
     from myomorph.rl.play import load_policy
 
@@ -111,6 +121,12 @@ def evaluate_run(train_dir: Path, loads: list[dict], n_goals: int = 10, goal_see
 
 def summary(rollouts: list[Rollouts]) -> dict[str, dict[str, float]]:
     """Per condition: mean return, mean and max final hand-goal distance, diverged episodes."""
-    return {r.name: {"return_mean": float(r.returns.mean()), "final_distance_mean": float(r.final_distance.mean()),
-                     "final_distance_max": float(r.final_distance.max()), "diverged": int(r.diverged.sum())}
-            for r in rollouts}
+    return {
+        r.name: {
+            "return_mean": float(r.returns.mean()),
+            "final_distance_mean": float(r.final_distance.mean()),
+            "final_distance_max": float(r.final_distance.max()),
+            "diverged": int(r.diverged.sum()),
+        }
+        for r in rollouts
+    }

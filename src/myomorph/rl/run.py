@@ -13,8 +13,7 @@ _SCHEDULE_KEYS = tuple(TrainSchedule().to_dict())
 RUN_KEYS = {
     "env_id": "Gymnasium id of the env (required), e.g. 'Pendulum-v1' or 'myomorph/...'",
     "env_kwargs": "dict of keyword arguments for gymnasium.make (default {})",
-    **{key: f"TrainSchedule.{key} (default {value})"
-       for key, value in TrainSchedule().to_dict().items()},
+    **{key: f"TrainSchedule.{key} (default {value})" for key, value in TrainSchedule().to_dict().items()},
     "agent": "dict of MPOConfig overrides (default {}: the paper's settings)",
     "verbose": "print a progress line per epoch (default False)",
 }
@@ -39,12 +38,17 @@ def run_training(config: dict[str, Any], run_dir: Path, seed: int) -> dict[str, 
     """
     unknown = [key for key in config if key not in RUN_KEYS]
     if unknown:
-        raise KeyError(f"unknown run_training key(s): {', '.join(map(repr, unknown))}; "
-                       f"known: {sorted(RUN_KEYS)}")
+        raise KeyError(f"unknown run_training key(s): {', '.join(map(repr, unknown))}; known: {sorted(RUN_KEYS)}")
     if "env_id" not in config:
         raise KeyError("run_training needs 'env_id'")
     agent = MPOConfig.from_dict(dict(config.get("agent", {})))
     schedule = TrainSchedule.from_dict({k: config[k] for k in _SCHEDULE_KEYS if k in config})
-    return train(config["env_id"], agent, seed=int(seed), out_dir=Path(run_dir),
-                 env_kwargs=dict(config.get("env_kwargs", {})),
-                 verbose=bool(config.get("verbose", False)), **schedule.to_dict())
+    return train(
+        config["env_id"],
+        agent,
+        seed=int(seed),
+        out_dir=Path(run_dir),
+        env_kwargs=dict(config.get("env_kwargs", {})),
+        verbose=bool(config.get("verbose", False)),
+        **schedule.to_dict(),
+    )

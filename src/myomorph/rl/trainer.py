@@ -90,17 +90,24 @@ def _stats(values: list[float]) -> dict[str, float | None]:
     if not values:
         return dict(mean=None, std=None, min=None, max=None)
     arr = np.asarray(values, np.float64)
-    return dict(mean=float(arr.mean()), std=float(arr.std()), min=float(arr.min()),
-                max=float(arr.max()))
+    return dict(mean=float(arr.mean()), std=float(arr.std()), min=float(arr.min()), max=float(arr.max()))
 
 
-def train(env: EnvSpec, config: MPOConfig | dict | None = None,
-          steps: int = TrainSchedule.steps, seed: int = 0, out_dir: str | Path | None = None,
-          env_kwargs: dict[str, Any] | None = None,
-          test_episodes: int = TrainSchedule.test_episodes,
-          epoch_steps: int = TrainSchedule.epoch_steps, resume: bool = True,
-          checkpoint_every: int = TrainSchedule.checkpoint_every, verbose: bool = True,
-          vector_context: str | None = None, run: RunContext | None = None) -> dict[str, Any]:
+def train(
+    env: EnvSpec,
+    config: MPOConfig | dict | None = None,
+    steps: int = TrainSchedule.steps,
+    seed: int = 0,
+    out_dir: str | Path | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    test_episodes: int = TrainSchedule.test_episodes,
+    epoch_steps: int = TrainSchedule.epoch_steps,
+    resume: bool = True,
+    checkpoint_every: int = TrainSchedule.checkpoint_every,
+    verbose: bool = True,
+    vector_context: str | None = None,
+    run: RunContext | None = None,
+) -> dict[str, Any]:
     """Trains MPO on a Gymnasium environment with a Box action space.
 
     Args:
@@ -132,68 +139,111 @@ def train(env: EnvSpec, config: MPOConfig | dict | None = None,
         config = MPOConfig()
     elif isinstance(config, dict):
         config = MPOConfig.from_dict(config)
-    schedule = TrainSchedule(steps=int(steps), epoch_steps=int(epoch_steps),
-                             test_episodes=int(test_episodes),
-                             checkpoint_every=int(checkpoint_every))
+    schedule = TrainSchedule(
+        steps=int(steps),
+        epoch_steps=int(epoch_steps),
+        test_episodes=int(test_episodes),
+        checkpoint_every=int(checkpoint_every),
+    )
     env_kwargs = dict(env_kwargs or {})
     if out_dir is None or run is not None:
         if out_dir is not None:
             raise ValueError("train: give out_dir or run, not both")
-        return _train(env, config, schedule, run.seed if run else int(seed), env_kwargs, run,
-                      resume, verbose, vector_context)
+        return _train(
+            env, config, schedule, run.seed if run else int(seed), env_kwargs, run, resume, verbose, vector_context
+        )
     out_dir = Path(out_dir)
-    record = dict(run_id=out_dir.name, learner="mpo", seed=int(seed), cell={},
-                  config=dict(env_id=_env_name(env), env_kwargs=env_kwargs,
-                              agent=config.to_dict(), **schedule.to_dict()),
-                  report=REPORT)
+    record = dict(
+        run_id=out_dir.name,
+        learner="mpo",
+        seed=int(seed),
+        cell={},
+        config=dict(env_id=_env_name(env), env_kwargs=env_kwargs, agent=config.to_dict(), **schedule.to_dict()),
+        report=REPORT,
+    )
 
     def learner(_: dict, ctx: RunContext) -> dict:
-        return _train(env, config, schedule, ctx.seed, env_kwargs, ctx, resume, verbose,
-                      vector_context)
+        return _train(env, config, schedule, ctx.seed, env_kwargs, ctx, resume, verbose, vector_context)
 
     created = not out_dir.exists()
     try:
-        return run_in_dir(out_dir, record, learner, extendable=("steps",),
-                          restart=not resume)["result"]
+        return run_in_dir(out_dir, record, learner, extendable=("steps",), restart=not resume)["result"]
     except BaseException:
         if created and out_dir.is_dir() and not (out_dir / store.CHECKPOINT).exists():
             shutil.rmtree(out_dir, ignore_errors=True)  # nothing computed: leave nothing behind
         raise
 
 
-def _train(env: EnvSpec, config: MPOConfig, schedule: TrainSchedule, seed: int,
-           env_kwargs: dict, run: RunContext | None, resume: bool, verbose: bool,
-           vector_context: str | None) -> dict[str, Any]:
+def _train(
+    env: EnvSpec,
+    config: MPOConfig,
+    schedule: TrainSchedule,
+    seed: int,
+    env_kwargs: dict,
+    run: RunContext | None,
+    resume: bool,
+    verbose: bool,
+    vector_context: str | None,
+) -> dict[str, Any]:
     if config.torch_threads > 0:
         torch.set_num_threads(config.torch_threads)
-    settings = dict(env=_env_name(env), env_kwargs=env_kwargs, seed=int(seed),
-                    epoch_steps=schedule.epoch_steps, test_episodes=schedule.test_episodes,
-                    agent=config.to_dict())
+    settings = dict(
+        env=_env_name(env),
+        env_kwargs=env_kwargs,
+        seed=int(seed),
+        epoch_steps=schedule.epoch_steps,
+        test_episodes=schedule.test_episodes,
+        agent=config.to_dict(),
+    )
     checkpoint = run.load_checkpoint() if run is not None and resume else None
     if checkpoint is not None and checkpoint["settings"] != settings:
-        raise ValueError(f"{run.run_dir} holds a run with other settings; use another out_dir "
-                         f"(stored: {checkpoint['settings']}, now: {settings})")
+        raise ValueError(
+            f"{run.run_dir} holds a run with other settings; use another out_dir "
+            f"(stored: {checkpoint['settings']}, now: {settings})"
+        )
     envs = make_vector_env(env, config.parallel, config.sequential, env_kwargs, vector_context)
     test_env = make_env(env, env_kwargs)
     try:
-        return _run(envs, test_env, config, settings, schedule.steps, int(seed), run,
-                    checkpoint, schedule.checkpoint_every, verbose)
+        return _run(
+            envs,
+            test_env,
+            config,
+            settings,
+            schedule.steps,
+            int(seed),
+            run,
+            checkpoint,
+            schedule.checkpoint_every,
+            verbose,
+        )
     finally:
         envs.close()
         test_env.close()
 
 
-def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
-         settings: dict, total_steps: int, seed: int, run: RunContext | None,
-         checkpoint: dict | None, checkpoint_every: int, verbose: bool) -> dict[str, Any]:
+def _run(
+    envs: gym.vector.VectorEnv,
+    test_env: gym.Env,
+    config: MPOConfig,
+    settings: dict,
+    total_steps: int,
+    seed: int,
+    run: RunContext | None,
+    checkpoint: dict | None,
+    checkpoint_every: int,
+    verbose: bool,
+) -> dict[str, Any]:
     num_envs = config.num_envs
     obs_dim = int(test_env.observation_space.shape[0])
     act_dim = int(test_env.action_space.shape[0])
     agent = MPOAgent(obs_dim, act_dim, config, seed_sequence(seed, AGENT), num_envs)
     epoch_steps, test_episodes = settings["epoch_steps"], settings["test_episodes"]
-    spaces = dict(obs_dim=obs_dim, act_dim=act_dim,
-                  action_low=np.asarray(test_env.action_space.low, np.float64),
-                  action_high=np.asarray(test_env.action_space.high, np.float64))
+    spaces = dict(
+        obs_dim=obs_dim,
+        act_dim=act_dim,
+        action_low=np.asarray(test_env.action_space.low, np.float64),
+        action_high=np.asarray(test_env.action_space.high, np.float64),
+    )
 
     mode = config.env_state
     if mode == "auto":
@@ -210,8 +260,7 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
             raise ValueError(f"checkpoint used env_state={checkpoint['env_state_mode']!r}")
         agent.load_state_dict(checkpoint["agent"])
         counters = dict(checkpoint["counters"])
-        obs, ep_return, ep_length = (checkpoint["obs"], checkpoint["ep_return"],
-                                     checkpoint["ep_length"])
+        obs, ep_return, ep_length = (checkpoint["obs"], checkpoint["ep_return"], checkpoint["ep_length"])
         if mode == "pickle":
             envs.set_attr("env_state", list(checkpoint["env_states"]))
         last = dict(checkpoint["last"])
@@ -234,10 +283,10 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
             epoch_end = min(total_steps, agent.steps + epoch_steps)
             while agent.steps < epoch_end:
                 actions = agent.act(obs)
-                packet = flatten_packet(envs.step(actions.reshape(
-                    config.parallel, config.sequential, act_dim))[0])
-                info = agent.observe(obs, actions, packet["next_obs"], packet["reward"],
-                                     packet["terminated"], packet["truncated"])
+                packet = flatten_packet(envs.step(actions.reshape(config.parallel, config.sequential, act_dim))[0])
+                info = agent.observe(
+                    obs, actions, packet["next_obs"], packet["reward"], packet["terminated"], packet["truncated"]
+                )
                 if info is not None:
                     infos.append(info)
                 ep_return += packet["reward"]
@@ -254,17 +303,22 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
             counters["episodes"] += len(returns)
             now = time.perf_counter()
             train_stats, test_stats = _stats(returns), _stats(test_returns)
-            row = dict(step=agent.steps, epoch=epoch + 1,
-                       time=wall_time0 + now - session_start,
-                       episodes=counters["episodes"], train_return_mean=train_stats["mean"],
-                       train_return_std=train_stats["std"], train_return_min=train_stats["min"],
-                       train_return_max=train_stats["max"],
-                       train_length_mean=float(np.mean(lengths)) if lengths else None,
-                       test_return_mean=test_stats["mean"], test_return_std=test_stats["std"],
-                       test_length_mean=float(np.mean(test_lengths)) if test_lengths else None,
-                       updates=agent.updates,
-                       steps_per_second=(agent.steps - epoch_start_steps)
-                       / max(now - epoch_start, 1e-9))
+            row = dict(
+                step=agent.steps,
+                epoch=epoch + 1,
+                time=wall_time0 + now - session_start,
+                episodes=counters["episodes"],
+                train_return_mean=train_stats["mean"],
+                train_return_std=train_stats["std"],
+                train_return_min=train_stats["min"],
+                train_return_max=train_stats["max"],
+                train_length_mean=float(np.mean(lengths)) if lengths else None,
+                test_return_mean=test_stats["mean"],
+                test_return_std=test_stats["std"],
+                test_length_mean=float(np.mean(test_lengths)) if test_lengths else None,
+                updates=agent.updates,
+                steps_per_second=(agent.steps - epoch_start_steps) / max(now - epoch_start, 1e-9),
+            )
             if infos:
                 for key in infos[0]:
                     row[key] = float(np.mean([i[key] for i in infos]))
@@ -281,24 +335,33 @@ def _run(envs: gym.vector.VectorEnv, test_env: gym.Env, config: MPOConfig,
                 tb.flush()
             if verbose:
                 rate = (agent.steps - session_steps0) / max(now - session_start, 1e-9)
-                print(progress_line(row, total_steps, (total_steps - agent.steps) / rate),
-                      flush=True)
+                print(progress_line(row, total_steps, (total_steps - agent.steps) / rate), flush=True)
             done = agent.steps >= total_steps
             if run is not None and (done or counters["epoch"] % checkpoint_every == 0):
                 counters["wall_time"] = row["time"]
-                state = dict(settings=settings, env_state_mode=mode, counters=dict(counters),
-                             spaces=spaces, last=dict(row),
-                             agent=agent.state_dict(), obs=np.array(obs),
-                             ep_return=ep_return.copy(), ep_length=ep_length.copy(),
-                             env_states=(list(envs.call("get_state"))
-                                         if mode == "pickle" else None))
+                state = dict(
+                    settings=settings,
+                    env_state_mode=mode,
+                    counters=dict(counters),
+                    spaces=spaces,
+                    last=dict(row),
+                    agent=agent.state_dict(),
+                    obs=np.array(obs),
+                    ep_return=ep_return.copy(),
+                    ep_length=ep_length.copy(),
+                    env_states=(list(envs.call("get_state")) if mode == "pickle" else None),
+                )
                 run.save_checkpoint(state)
                 save_policy_file(run.run_dir / POLICY, agent, settings, spaces)
     finally:
         if tb is not None:
             tb.close()
-    return dict(test_return_mean=last.get("test_return_mean"),
-                test_return_std=last.get("test_return_std"),
-                train_return_mean=last.get("train_return_mean"), steps=agent.steps,
-                epochs=counters["epoch"], wall_time=last.get("time", counters["wall_time"]),
-                env_state=mode)
+    return dict(
+        test_return_mean=last.get("test_return_mean"),
+        test_return_std=last.get("test_return_std"),
+        train_return_mean=last.get("train_return_mean"),
+        steps=agent.steps,
+        epochs=counters["epoch"],
+        wall_time=last.get("time", counters["wall_time"]),
+        env_state=mode,
+    )

@@ -46,8 +46,7 @@ def gaussian_log_prob(x: torch.Tensor, loc: torch.Tensor, scale: torch.Tensor) -
     return -0.5 * z * z - torch.log(scale) - _HALF_LOG_2PI
 
 
-def gaussian_kl(loc_p: torch.Tensor, scale_p: torch.Tensor, loc_q: torch.Tensor,
-                scale_q: torch.Tensor) -> torch.Tensor:
+def gaussian_kl(loc_p: torch.Tensor, scale_p: torch.Tensor, loc_q: torch.Tensor, scale_q: torch.Tensor) -> torch.Tensor:
     """Element-wise KL(N(loc_p, scale_p) || N(loc_q, scale_q))."""
     ratio = scale_p / scale_q
     diff = (loc_p - loc_q) / scale_q
@@ -60,8 +59,9 @@ def make_adam(groups: list[dict]) -> torch.optim.Adam:
     return torch.optim.Adam(groups, fused=fused)
 
 
-def e_step(values: torch.Tensor, temperature: torch.Tensor,
-           epsilon: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+def e_step(
+    values: torch.Tensor, temperature: torch.Tensor, epsilon: float
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """E-step weights, the temperature's dual loss and its derivative.
 
     The dual is ``g(eta) = eta * (epsilon + mean_s log mean_j exp(Q_sj / eta))`` and its
@@ -150,8 +150,14 @@ class MPOActorUpdater:
         """Pre-softplus std multipliers (a view, shape (k,))."""
         return self.log_duals.detach()[self._std]
 
-    def gradients(self, obs: torch.Tensor, actions: torch.Tensor, values: torch.Tensor,
-                  target_loc: torch.Tensor, target_scale: torch.Tensor) -> ActorGradients:
+    def gradients(
+        self,
+        obs: torch.Tensor,
+        actions: torch.Tensor,
+        values: torch.Tensor,
+        target_loc: torch.Tensor,
+        target_scale: torch.Tensor,
+    ) -> ActorGradients:
         """Clamps the duals, then computes the gradients of one MPO step.
 
         Args:
@@ -181,8 +187,8 @@ class MPOActorUpdater:
 
             mu, sigma = loc.detach(), scale.detach()
             batch = mu.shape[0]
-            w = weights.unsqueeze(-1)                       # (N, B, 1)
-            w_sum = w.sum(0)                                # (B, 1)
+            w = weights.unsqueeze(-1)  # (N, B, 1)
+            w_sum = w.sum(0)  # (B, 1)
             t_var = target_scale * target_scale
             # Weighted log-likelihood of the fixed-std N(mu, t_scale) and fixed-mean
             # N(t_loc, sigma) policies, and its gradients w.r.t. mu and sigma.
@@ -207,9 +213,15 @@ class MPOActorUpdater:
             dual_grad[self._mean] *= cfg.epsilon_mean - kl_mean
             dual_grad[self._std] *= cfg.epsilon_std - kl_std
 
-        info = dict(policy_loss=policy_loss, kl_mean=kl_mean.mean(), kl_std=kl_std.mean(),
-                    temperature=positive[0], alpha_mean=alpha_mean.mean(),
-                    alpha_std=alpha_std.mean(), std=sigma.mean())
+        info = dict(
+            policy_loss=policy_loss,
+            kl_mean=kl_mean.mean(),
+            kl_std=kl_std.mean(),
+            temperature=positive[0],
+            alpha_mean=alpha_mean.mean(),
+            alpha_std=alpha_std.mean(),
+            std=sigma.mean(),
+        )
         if cfg.action_penalization:
             info["penalty_temperature"] = positive[1]
         return ActorGradients((loc, scale), (grad_mu, grad_sigma), dual_grad, info)
@@ -229,13 +241,13 @@ class ExpectedSarsaUpdater:
         self.critic = critic
 
     @staticmethod
-    def targets(rewards: torch.Tensor, discounts: torch.Tensor,
-                next_values: torch.Tensor) -> torch.Tensor:
+    def targets(rewards: torch.Tensor, discounts: torch.Tensor, next_values: torch.Tensor) -> torch.Tensor:
         """Expected-SARSA targets from ``(N, B)`` target values of sampled next actions."""
         return rewards + discounts * next_values.mean(0)
 
-    def loss(self, obs: torch.Tensor, actions: torch.Tensor,
-             targets: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    def loss(
+        self, obs: torch.Tensor, actions: torch.Tensor, targets: torch.Tensor
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         """MSE of ``Q(obs, actions)`` to ``targets``; returns the loss and diagnostics."""
         values = self.critic(obs, actions)
         loss = F.mse_loss(values, targets)
@@ -251,16 +263,18 @@ class MPOUpdater:
         config: learning rates and gradient clips.
     """
 
-    def __init__(self, model: ActorCritic, actor_updater: MPOActorUpdater,
-                 config: MPOConfig) -> None:
+    def __init__(self, model: ActorCritic, actor_updater: MPOActorUpdater, config: MPOConfig) -> None:
         self.config = config
         self.actor_params = list(model.actor.parameters())
         self.critic_params = list(model.critic.parameters())
         self.duals = actor_updater.log_duals
-        self.optimizer = make_adam([
-            dict(params=self.actor_params, lr=config.lr_actor),
-            dict(params=self.critic_params, lr=config.lr_critic),
-            dict(params=[self.duals], lr=config.lr_dual)])
+        self.optimizer = make_adam(
+            [
+                dict(params=self.actor_params, lr=config.lr_actor),
+                dict(params=self.critic_params, lr=config.lr_critic),
+                dict(params=[self.duals], lr=config.lr_dual),
+            ]
+        )
 
     def step(self, critic_loss: torch.Tensor, actor: ActorGradients) -> None:
         """Back-propagates both objectives, clips, and takes one Adam step."""

@@ -55,12 +55,13 @@ def read_checkpoint(path: str | Path) -> dict:
     try:
         payload = pickle.loads(data)
     except Exception as exc:  # noqa: BLE001 - a torn pickle raises many kinds of error
-        raise store.CorruptFile(f"{path}: truncated or corrupt checkpoint ({len(data)} bytes; "
-                                f"{type(exc).__name__}: {exc}); "
-                                f"{store.recovery_advice(path)}") from exc
+        raise store.CorruptFile(
+            f"{path}: truncated or corrupt checkpoint ({len(data)} bytes; "
+            f"{type(exc).__name__}: {exc}); "
+            f"{store.recovery_advice(path)}"
+        ) from exc
     if not isinstance(payload, dict) or payload.get("format") != _CHECKPOINT_FORMAT:
-        raise store.CorruptFile(f"{path}: not a myomorph checkpoint; "
-                                f"{store.recovery_advice(path)}")
+        raise store.CorruptFile(f"{path}: not a myomorph checkpoint; {store.recovery_advice(path)}")
     return payload
 
 
@@ -83,8 +84,9 @@ class RunContext:
     an old ``metrics.csv`` is discarded at the first ``log_metrics``/``save_checkpoint``.
     """
 
-    def __init__(self, run_dir: Path, seed: int, *, run_id: str = "", quick: bool = False,
-                 progress_every: float | None = None):
+    def __init__(
+        self, run_dir: Path, seed: int, *, run_id: str = "", quick: bool = False, progress_every: float | None = None
+    ):
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.seed = int(seed)
@@ -167,6 +169,7 @@ class RunContext:
         if digest is not None and hashlib.sha256(b"\n".join(kept) + b"\n").hexdigest() != digest:
             return found, "has rows that differ from those the checkpoint was saved with"
         return None
+
     def log_metrics(self, row: dict[str, Any]) -> None:
         """Append one row to ``metrics.csv`` (flushed).
 
@@ -190,8 +193,9 @@ class RunContext:
         else:
             extra = [k for k in values if k not in self._header]
             if extra:
-                raise ValueError(f"metrics columns {extra} are not in the header {self._header}"
-                                 " (the first row fixes the columns)")
+                raise ValueError(
+                    f"metrics columns {extra} are not in the header {self._header} (the first row fixes the columns)"
+                )
         self._write_line([self._cell(values.get(k)) for k in self._header])
         self._rows += 1
 
@@ -222,8 +226,12 @@ class RunContext:
         if self._metrics_path.exists():  # the rows a checkpoint refers to reach the disk first
             with open(self._metrics_path, "rb") as f:
                 os.fsync(f.fileno())
-        payload = {"format": _CHECKPOINT_FORMAT, "metrics_rows": self._rows,
-                   "metrics_sha256": self._hash.hexdigest(), "state": obj}
+        payload = {
+            "format": _CHECKPOINT_FORMAT,
+            "metrics_rows": self._rows,
+            "metrics_sha256": self._hash.hexdigest(),
+            "state": obj,
+        }
         store.atomic_write_bytes(self._ckpt_path, pickle.dumps(payload, pickle.HIGHEST_PROTOCOL))
 
     def load_checkpoint(self) -> Any | None:
@@ -237,10 +245,18 @@ class RunContext:
             if damage is not None:  # the checkpoint's rows are lost: start the run over
                 found, what = damage
                 expected = int(payload["metrics_rows"])
-                message = (f"{self._metrics_path} {what} but the checkpoint expects "
-                           f"{expected}; recomputing the run from the start")
-                store.append_event(self.run_dir, "metrics_damaged", action="recompute",
-                                   expected_rows=expected, found_rows=found, reason=what)
+                message = (
+                    f"{self._metrics_path} {what} but the checkpoint expects "
+                    f"{expected}; recomputing the run from the start"
+                )
+                store.append_event(
+                    self.run_dir,
+                    "metrics_damaged",
+                    action="recompute",
+                    expected_rows=expected,
+                    found_rows=found,
+                    reason=what,
+                )
                 print(f"[{self.run_id}] warning: {message}", file=sys.stderr, flush=True)
                 self._keep_rows = None
                 self._sync()
@@ -268,5 +284,8 @@ class RunContext:
         rate = (done - d0) / (now - t0) if now > t0 else float("nan")
         eta = (total - done) / rate if rate and rate > 0 else float("nan")
         pct = 100.0 * done / total if total else 100.0
-        print(f"[{self.run_id}] {done}/{total} ({pct:.0f}%) {rate:.3g} {unit}/s "
-              f"ETA {format_duration(eta)}", file=sys.stderr, flush=True)
+        print(
+            f"[{self.run_id}] {done}/{total} ({pct:.0f}%) {rate:.3g} {unit}/s ETA {format_duration(eta)}",
+            file=sys.stderr,
+            flush=True,
+        )

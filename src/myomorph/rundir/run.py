@@ -34,8 +34,7 @@ UNRECORDED = "unrecorded"
 def _record_failure(run_dir: Path, exc: BaseException, invocation: str, wall: float) -> None:
     try:
         store.atomic_write_json(run_dir / store.ERROR, error_info(exc, wall_s=wall))
-        store.append_event(run_dir, "failed", invocation=invocation, wall_s=wall,
-                           error=_describe(exc))
+        store.append_event(run_dir, "failed", invocation=invocation, wall_s=wall, error=_describe(exc))
     except OSError as write_error:
         setattr(exc, UNRECORDED, f"the run directory cannot be written ({_describe(write_error)})")
 
@@ -46,8 +45,13 @@ def _describe(exc: BaseException) -> str:
 
 def error_info(exc: BaseException, **extra: Any) -> dict:
     """The ``error.json`` record of an exception: type, message, traceback, time."""
-    return {"type": type(exc).__name__, "message": str(exc),
-            "traceback": "".join(traceback.format_exception(exc)), "time": time.time(), **extra}
+    return {
+        "type": type(exc).__name__,
+        "message": str(exc),
+        "traceback": "".join(traceback.format_exception(exc)),
+        "time": time.time(),
+        **extra,
+    }
 
 
 def _lock_holder(run_dir: Path) -> str:
@@ -79,8 +83,7 @@ def write_record(run_dir: Path, record: dict, extendable: tuple[str, ...] = ()) 
         return {}
     old_cfg, new_cfg = old.get("config", {}), new.get("config", {})
     differ = sorted(k for k in set(old) | set(new) if k != "config" and old.get(k) != new.get(k))
-    differ += sorted(f"config.{k}" for k in set(old_cfg) | set(new_cfg)
-                     if old_cfg.get(k) != new_cfg.get(k))
+    differ += sorted(f"config.{k}" for k in set(old_cfg) | set(new_cfg) if old_cfg.get(k) != new_cfg.get(k))
     if all(d.startswith("config.") and d[7:] in extendable for d in differ):
         changes = {d[7:]: [old_cfg.get(d[7:]), new_cfg.get(d[7:])] for d in differ}
         store.atomic_write_json(path, new)
@@ -88,9 +91,11 @@ def write_record(run_dir: Path, record: dict, extendable: tuple[str, ...] = ()) 
             os.replace(run_dir / store.RESULT, run_dir / "result.prev.json")
         store.append_event(run_dir, "extended", changes=changes)
         return changes
-    raise ValueError(f"{path} describes another run than {record['run_id']}: it holds a run "
-                     f"with other settings (differing: {', '.join(differ)}); use another "
-                     f"directory, or {store.recovery_advice(path)}")
+    raise ValueError(
+        f"{path} describes another run than {record['run_id']}: it holds a run "
+        f"with other settings (differing: {', '.join(differ)}); use another "
+        f"directory, or {store.recovery_advice(path)}"
+    )
 
 
 def _clear(run_dir: Path) -> None:
@@ -99,9 +104,16 @@ def _clear(run_dir: Path) -> None:
     store.append_event(run_dir, "restart")
 
 
-def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = False,
-               invocation: str = "", extendable: tuple[str, ...] = (),
-               restart: bool = False) -> dict:
+def run_in_dir(
+    run_dir: str | Path,
+    record: dict,
+    fn: Learner,
+    *,
+    quick: bool = False,
+    invocation: str = "",
+    extendable: tuple[str, ...] = (),
+    restart: bool = False,
+) -> dict:
     """Compute (or resume, or just report) one run in ``run_dir``, holding its lock.
 
     Args:
@@ -135,8 +147,7 @@ def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = 
         setattr(exc, UNRECORDED, f"the run directory cannot be written ({_describe(exc)})")
         raise
     if not acquired:
-        raise RunLocked(f"{run_dir} is being computed by {_lock_holder(run_dir)}; wait for it "
-                        "to finish or stop it")
+        raise RunLocked(f"{run_dir} is being computed by {_lock_holder(run_dir)}; wait for it to finish or stop it")
     t0 = time.monotonic()
     try:
         if restart:
@@ -145,14 +156,15 @@ def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = 
             write_record(run_dir, record, extendable)
         if (run_dir / store.RESULT).exists() and not store.has_result(run_dir):
             os.replace(run_dir / store.RESULT, run_dir / "result.corrupt.json")
-            store.append_event(run_dir, "result_corrupt", action="resume",
-                               moved_to="result.corrupt.json")
-            print(f"[{record['run_id']}] warning: {run_dir / store.RESULT} is corrupt (moved to "
-                  "result.corrupt.json); the run resumes from its checkpoint",
-                  file=sys.stderr, flush=True)
+            store.append_event(run_dir, "result_corrupt", action="resume", moved_to="result.corrupt.json")
+            print(
+                f"[{record['run_id']}] warning: {run_dir / store.RESULT} is corrupt (moved to "
+                "result.corrupt.json); the run resumes from its checkpoint",
+                file=sys.stderr,
+                flush=True,
+            )
         if store.has_result(run_dir):
-            return {"status": "skipped", "result": store.read_json(run_dir / store.RESULT),
-                    "wall_s": 0.0}
+            return {"status": "skipped", "result": store.read_json(run_dir / store.RESULT), "wall_s": 0.0}
         write_record(run_dir, record)
         try:
             stored_versions = store.read_json(run_dir / store.VERSIONS)
@@ -170,19 +182,16 @@ def run_in_dir(run_dir: str | Path, record: dict, fn: Learner, *, quick: bool = 
         ctx = RunContext(run_dir, record["seed"], run_id=record["run_id"], quick=quick)
         result = fn(copy.deepcopy(record["config"]), ctx)
         if not isinstance(result, dict):
-            raise TypeError(f"learner {record.get('learner')!r} returned "
-                            f"{type(result).__name__}, not a dict")
+            raise TypeError(f"learner {record.get('learner')!r} returned {type(result).__name__}, not a dict")
         store.atomic_write_json(run_dir / store.RESULT, result)
         wall = time.monotonic() - t0
-        store.append_event(run_dir, "done", invocation=invocation, wall_s=wall,
-                           metrics_rows=ctx.metrics_rows)
+        store.append_event(run_dir, "done", invocation=invocation, wall_s=wall, metrics_rows=ctx.metrics_rows)
         return {"status": "done", "result": result, "wall_s": wall}
     except Exception as exc:
         _record_failure(run_dir, exc, invocation, time.monotonic() - t0)
         raise
     except BaseException as exc:  # Ctrl-C, SIGTERM in a pool worker: resumable, not failed
-        store.append_event(run_dir, "interrupted", invocation=invocation,
-                           reason=type(exc).__name__)
+        store.append_event(run_dir, "interrupted", invocation=invocation, reason=type(exc).__name__)
         raise
     finally:
         lock.release()

@@ -50,10 +50,28 @@ CHECKPOINT = "checkpoint.pkl"
 LOCK = "lock"
 
 __all__ = [
-    "CHECKPOINT", "CONFIG", "ERROR", "EVENTS", "LOCK", "METRICS", "RESULT", "STATUSES", "VERSIONS",
-    "CorruptFile", "RunLock", "append_event", "atomic_write_bytes", "atomic_write_json",
-    "has_result", "is_locked", "read_events", "read_json", "recovery_advice", "run_status",
-    "to_jsonable", "versions",
+    "CHECKPOINT",
+    "CONFIG",
+    "ERROR",
+    "EVENTS",
+    "LOCK",
+    "METRICS",
+    "RESULT",
+    "STATUSES",
+    "VERSIONS",
+    "CorruptFile",
+    "RunLock",
+    "append_event",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "has_result",
+    "is_locked",
+    "read_events",
+    "read_json",
+    "recovery_advice",
+    "run_status",
+    "to_jsonable",
+    "versions",
 ]
 
 #: Statuses a run can have, derived from its directory.
@@ -127,12 +145,13 @@ def recovery_advice(path: Path) -> str:
     """What to do about a damaged file of a run directory (or of a sweep directory)."""
     path = Path(path)
     if path.name == "sweep.json":
-        return ("the next `myomorph run` of its spec rewrites it; or delete it to report every "
-                "run directory found there")
+        return "the next `myomorph run` of its spec rewrites it; or delete it to report every run directory found there"
     run_dir = path.parent
     if (run_dir.parent / "sweep.json").exists():
-        return (f"rerun the sweep with `--restart-run {run_dir.name}`, or delete {run_dir}, to "
-                "compute this run again from the start")
+        return (
+            f"rerun the sweep with `--restart-run {run_dir.name}`, or delete {run_dir}, to "
+            "compute this run again from the start"
+        )
     return f"delete {run_dir} (or use another directory) to compute this run again from the start"
 
 

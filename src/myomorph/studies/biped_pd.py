@@ -29,8 +29,9 @@ def _held_model(kp, kd, tau_max: float) -> tuple[mujoco.MjModel, list[str]]:
     return spec.compile(), list(body.joints)
 
 
-def step_response(joint: str, step: float = 0.3, duration: float = 0.6, kp=None, kd=None,
-                  tau_max: float = biped_domain.TAU_MAX) -> dict[str, float]:
+def step_response(
+    joint: str, step: float = 0.3, duration: float = 0.6, kp=None, kd=None, tau_max: float = biped_domain.TAU_MAX
+) -> dict[str, float]:
     """One joint's response to a target step of ``step`` rad (the others hold their rest angle).
 
     Returns:
@@ -49,8 +50,11 @@ def step_response(joint: str, step: float = 0.3, duration: float = 0.6, kp=None,
     lo, hi = j.range
     target = np.zeros(len(joints))
     target[i] = step
-    data.ctrl[:] = [(t - 0.5 * (model.joint(n).range[0] + model.joint(n).range[1]))
-                    / (0.5 * (model.joint(n).range[1] - model.joint(n).range[0])) for n, t in zip(joints, target)]
+    data.ctrl[:] = [
+        (t - 0.5 * (model.joint(n).range[0] + model.joint(n).range[1]))
+        / (0.5 * (model.joint(n).range[1] - model.joint(n).range[0]))
+        for n, t in zip(joints, target)
+    ]
     if not lo < step < hi:
         raise ValueError(f"biped_pd: step {step} is outside {joint}'s range ({lo}, {hi})")
     n = int(round(duration / model.opt.timestep))
@@ -73,8 +77,10 @@ def main() -> None:
     for joint in ("lumbar", "hip_r", "knee_r", "ankle_r"):
         step = -0.3 if joint == "knee_r" else 0.3  # the knee bends to negative angles
         r = step_response(joint, step)
-        print(f"{joint:10s} {step:10.2f} {r['rise_90_s']:13.3f} {r['overshoot']:10.3f} "
-              f"{r['final_error_rad']:18.4f} {r['peak_torque']:18.1f}")
+        print(
+            f"{joint:10s} {step:10.2f} {r['rise_90_s']:13.3f} {r['overshoot']:10.3f} "
+            f"{r['final_error_rad']:18.4f} {r['peak_torque']:18.1f}"
+        )
 
 
 if __name__ == "__main__":

@@ -20,8 +20,14 @@ from myomorph.optim.problem import ControlProblem
 TASKS = ("FullBodySquat", "FullBodyJump")
 
 
-def peak_torques(task: str, generations: int = 5, seeds: tuple[int, ...] = (1,), c: float = 0.15,
-                 popsize: int = 36, workers: int | None = None) -> tuple[np.ndarray, list[float]]:
+def peak_torques(
+    task: str,
+    generations: int = 5,
+    seeds: tuple[int, ...] = (1,),
+    c: float = 0.15,
+    popsize: int = 36,
+    workers: int | None = None,
+) -> tuple[np.ndarray, list[float]]:
     """(seeds, joints) largest |joint torque| of the muscle body's best solution per seed, and the
     best costs."""
     peaks, costs = [], []

@@ -61,8 +61,14 @@ class Trace:
         return slice(int(self.starts[i]), int(self.starts[i] + self.lengths[i]))
 
 
-def make_env(env_id: str, env_kwargs: dict | None = None, sigma: float = 0.0, p: float = P_PUSH,
-             joints: tuple[str, ...] = JOINTS, root: bool = False) -> gym.Env:
+def make_env(
+    env_id: str,
+    env_kwargs: dict | None = None,
+    sigma: float = 0.0,
+    p: float = P_PUSH,
+    joints: tuple[str, ...] = JOINTS,
+    root: bool = False,
+) -> gym.Env:
     """The env, wrapped with :class:`RandomForces` when ``sigma > 0``."""
     env = gym.make(env_id, **(env_kwargs or {}))
     if sigma > 0:
@@ -92,12 +98,21 @@ def rollouts(policy, env: gym.Env, episodes: int, seed: int = 0) -> Trace:
         returns.append(total)
         lengths.append(n)
         falls.append(str(info.get("fall", "")))
-    return Trace(np.array(com), np.array(contact).reshape(-1, 2), np.array(starts, dtype=int),
-                 np.array(returns), np.array(lengths, dtype=int), np.array(pushes), float(inner.dt), falls)
+    return Trace(
+        np.array(com),
+        np.array(contact).reshape(-1, 2),
+        np.array(starts, dtype=int),
+        np.array(returns),
+        np.array(lengths, dtype=int),
+        np.array(pushes),
+        float(inner.dt),
+        falls,
+    )
 
 
-def count_hops(contact: np.ndarray, com_height: np.ndarray | None = None, min_flight: int = 3,
-               min_rise: float = 0.01) -> int:
+def count_hops(
+    contact: np.ndarray, com_height: np.ndarray | None = None, min_flight: int = 3, min_rise: float = 0.01
+) -> int:
     """Hops in one episode: flight phases (neither foot on the floor, ``contact`` (T, 2)) of at
     least ``min_flight`` control steps that begin after a step with ground contact and end with a
     landing (an episode that ends in the air does not count its last flight). With ``com_height``
@@ -125,13 +140,27 @@ def count_hops(contact: np.ndarray, com_height: np.ndarray | None = None, min_fl
 
 def hops_per_episode(trace: Trace, min_flight: int = 3, min_rise: float = 0.01) -> np.ndarray:
     """:func:`count_hops` of each episode of a trace (with its COM heights)."""
-    return np.array([count_hops(trace.contact[trace.episode(i)], trace.com_height[trace.episode(i)],
-                                min_flight, min_rise) for i in range(len(trace.starts))])
+    return np.array(
+        [
+            count_hops(trace.contact[trace.episode(i)], trace.com_height[trace.episode(i)], min_flight, min_rise)
+            for i in range(len(trace.starts))
+        ]
+    )
 
 
-def evaluate_forces(policy, env_id: str, env_kwargs: dict | None = None, sigmas=SIGMAS, episodes: int = 100,
-                    seed: int = 0, p: float = P_PUSH, joints: tuple[str, ...] = JOINTS, root: bool = False,
-                    trace_episodes: int = 5, trace_sigmas: tuple[float, ...] | None = None) -> dict:
+def evaluate_forces(
+    policy,
+    env_id: str,
+    env_kwargs: dict | None = None,
+    sigmas=SIGMAS,
+    episodes: int = 100,
+    seed: int = 0,
+    p: float = P_PUSH,
+    joints: tuple[str, ...] = JOINTS,
+    root: bool = False,
+    trace_episodes: int = 5,
+    trace_sigmas: tuple[float, ...] | None = None,
+) -> dict:
     """Returns and lengths of ``episodes`` episodes per sigma (the same seeds at every level), and
     COM traces of the first ``trace_episodes`` at ``trace_sigmas`` (default: 0 and the middle of
     the grid).
@@ -188,8 +217,10 @@ def load(path: str | Path) -> dict:
 
 def trace_of(result: dict, k: int) -> Trace:
     """Trace ``k`` of a saved result."""
-    return Trace(*(result[f"trace{k}_{key}"] for key in ("com_height", "contact", "starts", "returns", "lengths",
-                                                          "pushes")), float(result[f"trace{k}_dt"]))
+    return Trace(
+        *(result[f"trace{k}_{key}"] for key in ("com_height", "contact", "starts", "returns", "lengths", "pushes")),
+        float(result[f"trace{k}_dt"]),
+    )
 
 
 def save_trace(trace: Trace, path: str | Path, **meta) -> Path:
@@ -204,8 +235,16 @@ def save_trace(trace: Trace, path: str | Path, **meta) -> Path:
 def load_trace(path: str | Path) -> tuple[Trace, dict]:
     """What :func:`save_trace` wrote: the trace and its metadata."""
     d = load(path)
-    trace = Trace(d["com_height"], d["contact"], d["starts"], d["returns"], d["lengths"], d["pushes"],
-                  float(d["dt"]), [str(f) for f in d["falls"]])
+    trace = Trace(
+        d["com_height"],
+        d["contact"],
+        d["starts"],
+        d["returns"],
+        d["lengths"],
+        d["pushes"],
+        float(d["dt"]),
+        [str(f) for f in d["falls"]],
+    )
     return trace, {k[5:]: d[k].item() for k in d if k.startswith("meta_")}
 
 
@@ -240,10 +279,18 @@ def main(argv: list[str] | None = None) -> None:
         env.close()
         hops = hops_per_episode(trace)
         name = Path(run).name
-        save_trace(trace, out / f"{name}_trace.npz", run=name, env=policy.settings["env"], sigma=args.sigma,
-                   hops=" ".join(map(str, hops)))
-        print(f"{name:<40} {trace.returns.mean():9.1f} {trace.lengths.mean():7.1f} "
-              f"{' '.join(map(str, hops)):>13}  {','.join(f or '-' for f in trace.falls)}")
+        save_trace(
+            trace,
+            out / f"{name}_trace.npz",
+            run=name,
+            env=policy.settings["env"],
+            sigma=args.sigma,
+            hops=" ".join(map(str, hops)),
+        )
+        print(
+            f"{name:<40} {trace.returns.mean():9.1f} {trace.lengths.mean():7.1f} "
+            f"{' '.join(map(str, hops)):>13}  {','.join(f or '-' for f in trace.falls)}"
+        )
 
 
 if __name__ == "__main__":

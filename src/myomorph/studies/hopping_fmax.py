@@ -32,8 +32,10 @@ _LEGS = {"hip_l": "hip_r", "knee_l": "knee_r", "ankle_l": "ankle_r"}
 def _f_max(config: dict) -> float:
     kwargs = (config.get("env_kwargs") or {}).get("morphology_kwargs") or {}
     if "f_max" not in kwargs:
-        raise ValueError("hopping_fmax: a muscle run without env_kwargs.morphology_kwargs.f_max "
-                         "(the fig12 spec sets it per grid cell)")
+        raise ValueError(
+            "hopping_fmax: a muscle run without env_kwargs.morphology_kwargs.f_max "
+            "(the fig12 spec sets it per grid cell)"
+        )
     return float(kwargs["f_max"])
 
 
@@ -82,13 +84,19 @@ def torque_spec(sweep_dir: str | Path, name: str | None = None) -> tuple[str, di
     """The TOML text of the matched torque sweep, and F_max -> tau_max per joint (action order)."""
     sweep_dir = Path(sweep_dir)
     table = matched_tau_max(sweep_dir)
-    runs = [json.loads((r / "config.json").read_text()) for r in sorted(sweep_dir.iterdir())
-            if (r / "peak_torques.json").exists()]
+    runs = [
+        json.loads((r / "config.json").read_text())
+        for r in sorted(sweep_dir.iterdir())
+        if (r / "peak_torques.json").exists()
+    ]
     config = dict(runs[0]["config"])
     joints = list(next(iter(table.values())))
     tau = {f: [round(table[f][j], 3) for j in joints] for f in table}
-    base = {k: v for k, v in config.items()
-            if k not in _PEAK_ONLY and k not in ("env_kwargs", "morphology") and v is not None}
+    base = {
+        k: v
+        for k, v in config.items()
+        if k not in _PEAK_ONLY and k not in ("env_kwargs", "morphology") and v is not None
+    }
     base["morphology"] = "torque"
     seeds = sorted({r["seed"] for r in runs})
     name = name or f"{sweep_dir.name}_torque"
@@ -97,13 +105,27 @@ def torque_spec(sweep_dir: str | Path, name: str | None = None) -> tuple[str, di
         "# per joint = the largest |joint torque| its muscle runs used, one cell per muscle F_max:",
     ]
     lines += [f"#   F_max {f:g} N -> tau_max {dict(zip(joints, tau[f]))}" for f in tau]
-    lines += [f"name = {_toml(name)}",
-              f"description = {_toml('Suppl. Fig. 12: torque Biped matched to the muscle policies per F_max')}",
-              'learner = "mpo"', f"seeds = {_toml(seeds)}", "", "[base]"]
+    lines += [
+        f"name = {_toml(name)}",
+        f"description = {_toml('Suppl. Fig. 12: torque Biped matched to the muscle policies per F_max')}",
+        'learner = "mpo"',
+        f"seeds = {_toml(seeds)}",
+        "",
+        "[base]",
+    ]
     lines += [f"{k} = {_toml(v)}" for k, v in base.items()]
     cells = [{"morphology_kwargs": {"tau_max": tau[f]}} for f in tau]
-    lines += ["", "[grid]", f"env_kwargs = {_toml(cells)}", "", "[report]",
-              'metrics = ["test_return_mean"]', 'x = "step"', 'lines = "env_kwargs"', ""]
+    lines += [
+        "",
+        "[grid]",
+        f"env_kwargs = {_toml(cells)}",
+        "",
+        "[report]",
+        'metrics = ["test_return_mean"]',
+        'x = "step"',
+        'lines = "env_kwargs"',
+        "",
+    ]
     return "\n".join(lines), tau
 
 

@@ -48,9 +48,12 @@ class Response:
         i_half = int(np.searchsorted(self.time[after], self.t_step + 0.5))
         overshoot = float(np.max(np.abs(q)) - abs(final)) if final else 0.0
         return {
-            "morphology": self.morphology, "command": self.command,
-            "peak_torque_Nm": peak, "t63_torque_ms": 1000 * t63,
-            "elbow_at_0.5s_rad": float(q[min(i_half, q.size - 1)]), "elbow_final_rad": final,
+            "morphology": self.morphology,
+            "command": self.command,
+            "peak_torque_Nm": peak,
+            "t63_torque_ms": 1000 * t63,
+            "elbow_at_0.5s_rad": float(q[min(i_half, q.size - 1)]),
+            "elbow_final_rad": final,
             "overshoot_rad": max(overshoot, 0.0),
         }
 
@@ -87,9 +90,11 @@ def record(morphology: str, duration: float = 2.0, t_step: float = 0.1, **env_kw
 
 def save(responses: list[Response], path: Path) -> Path:
     """The responses into one ``.npz`` (keys ``<i>_<field>``, ``morphologies``, ``commands``)."""
-    arrays = {"morphologies": np.array([r.morphology for r in responses]),
-              "commands": np.array([r.command for r in responses]),
-              "t_step": np.array([r.t_step for r in responses])}
+    arrays = {
+        "morphologies": np.array([r.morphology for r in responses]),
+        "commands": np.array([r.command for r in responses]),
+        "t_step": np.array([r.t_step for r in responses]),
+    }
     for i, r in enumerate(responses):
         for key in ("time", "angle", "torque"):
             arrays[f"{i}_{key}"] = getattr(r, key)
@@ -100,11 +105,15 @@ def save(responses: list[Response], path: Path) -> Path:
 def load(path: Path) -> list[Response]:
     """What :func:`save` wrote."""
     data = np.load(path)
-    return [Response(str(m), str(c), data[f"{i}_time"], data[f"{i}_angle"], data[f"{i}_torque"], float(data["t_step"][i]))
-            for i, (m, c) in enumerate(zip(data["morphologies"], data["commands"]))]
+    return [
+        Response(str(m), str(c), data[f"{i}_time"], data[f"{i}_angle"], data[f"{i}_torque"], float(data["t_step"][i]))
+        for i, (m, c) in enumerate(zip(data["morphologies"], data["commands"]))
+    ]
 
 
-def run(out_dir: Path, morphologies=MORPHOLOGIES, duration: float = 2.0, progress=None) -> tuple[Path, Path, list[dict]]:
+def run(
+    out_dir: Path, morphologies=MORPHOLOGIES, duration: float = 2.0, progress=None
+) -> tuple[Path, Path, list[dict]]:
     """Record every morphology, write ``step_response.npz`` (the responses, which
     :func:`myomorph.report.step_response.plot` draws) and ``step_response.md`` (the table).
 

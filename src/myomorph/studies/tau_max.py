@@ -19,12 +19,22 @@ from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem, episode_duration
 
 
-def peak_torques(task: str, generations: int = 40, seeds: tuple[int, ...] = (1, 2, 3), c: float = OCConfig.c,
-                 workers: int | None = None) -> np.ndarray:
+def peak_torques(
+    task: str,
+    generations: int = 40,
+    seeds: tuple[int, ...] = (1, 2, 3),
+    c: float = OCConfig.c,
+    workers: int | None = None,
+) -> np.ndarray:
     """(seeds, joints) largest |joint torque| of the muscle arm's best solution per seed."""
     peaks = []
     for seed in seeds:
-        problem = ControlProblem({"task": task, "morphology": "muscle"}, duration=episode_duration({"task": task, "morphology": "torque"}), c=c, workers=workers)
+        problem = ControlProblem(
+            {"task": task, "morphology": "muscle"},
+            duration=episode_duration({"task": task, "morphology": "torque"}),
+            c=c,
+            workers=workers,
+        )
         state = cmaes.optimize(problem, generations=generations, seed=seed)
         controls = problem.param.controls(state.best_x)[0]
         problem.close()

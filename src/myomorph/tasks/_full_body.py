@@ -21,9 +21,11 @@ import mujoco
 import numpy as np
 
 #: The contact spheres of the feet (five per foot), right foot first.
-FOOT_SPHERES = tuple(f"{kind}_{side}{part}" for side in ("r", "l")
-                     for kind, part in (("heel", "_in"), ("heel", "_out"), ("ball", "_in"), ("ball", "_out"),
-                                        ("toe", "")))
+FOOT_SPHERES = tuple(
+    f"{kind}_{side}{part}"
+    for side in ("r", "l")
+    for kind, part in (("heel", "_in"), ("heel", "_out"), ("ball", "_in"), ("ball", "_out"), ("toe", ""))
+)
 SENSORS = ("com_pos", "com_vel", *(f"foot_{g}" for g in FOOT_SPHERES))
 
 
@@ -31,17 +33,25 @@ def add_sensors(spec: mujoco.MjSpec) -> None:
     """Add the COM and foot sensors (module docstring) to a FullBody spec (idempotent)."""
     if spec.sensor("com_pos") is not None:
         return
-    for name, kind in (("com_pos", mujoco.mjtSensor.mjSENS_SUBTREECOM),
-                       ("com_vel", mujoco.mjtSensor.mjSENS_SUBTREELINVEL)):
+    for name, kind in (
+        ("com_pos", mujoco.mjtSensor.mjSENS_SUBTREECOM),
+        ("com_vel", mujoco.mjtSensor.mjSENS_SUBTREELINVEL),
+    ):
         s = spec.add_sensor()
         s.name, s.type, s.objtype, s.objname = name, kind, mujoco.mjtObj.mjOBJ_BODY, "pelvis"
     for g in FOOT_SPHERES:
         s = spec.add_sensor()
-        s.name, s.type, s.objtype, s.objname = f"foot_{g}", mujoco.mjtSensor.mjSENS_FRAMEPOS, mujoco.mjtObj.mjOBJ_GEOM, g
+        s.name, s.type, s.objtype, s.objname = (
+            f"foot_{g}",
+            mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            mujoco.mjtObj.mjOBJ_GEOM,
+            g,
+        )
 
 
 def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
     """``com_pos``, ``com_vel`` (3 each) and ``feet`` (30: x, y, z of each foot sphere) in ``sensordata``."""
+
     def span(name):
         s = model.sensor(name)
         return int(s.adr[0]), int(s.adr[0] + s.dim[0])
@@ -49,8 +59,11 @@ def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
     feet = [span(f"foot_{g}") for g in FOOT_SPHERES]
     if any(b[0] != a[1] for a, b in zip(feet, feet[1:])):
         raise ValueError("full body: the foot sensors are not contiguous in sensordata")
-    return {"com_pos": slice(*span("com_pos")), "com_vel": slice(*span("com_vel")),
-            "feet": slice(feet[0][0], feet[-1][1])}
+    return {
+        "com_pos": slice(*span("com_pos")),
+        "com_vel": slice(*span("com_vel")),
+        "feet": slice(feet[0][0], feet[-1][1]),
+    }
 
 
 def foot_radii(model: mujoco.MjModel) -> np.ndarray:

@@ -100,8 +100,10 @@ def ball_hit_cost(
         if miss_weight > 0:
             bad |= ~np.isfinite(miss_prefix).all(-1)
     if per_step:
+
         def inc(prefix):
             return np.diff(prefix, axis=-1, prepend=0.0)
+
         terms = {"hit_speed": inc(hit_prefix), "miss_distance": inc(miss_prefix)}
         divergence = np.zeros(v.shape[:-1])
         if np.any(bad):
@@ -175,13 +177,15 @@ class BallHit(EpisodicCostTask):
         The ball's velocity is its free joint's linear velocity (world frame) after each control
         step; positions for ``miss_weight`` come from the model's ``hand_pos``/``ball_pos`` sensors.
         """
-        vel = traj.qvel[:, :, self._bv:self._bv + 3]
+        vel = traj.qvel[:, :, self._bv : self._bv + 3]
         t = traj.dt * np.arange(1, vel.shape[1])
         kwargs = {}
         if self.miss_weight > 0:
             sl = sensor_slices(model)
-            kwargs = {"hand_pos": traj.sensordata[:, 1:, sl["hand_pos"]],
-                      "ball_pos": traj.sensordata[:, 1:, sl["ball_pos"]]}
+            kwargs = {
+                "hand_pos": traj.sensordata[:, 1:, sl["hand_pos"]],
+                "ball_pos": traj.sensordata[:, 1:, sl["ball_pos"]],
+            }
         return self.trajectory_cost(vel[:, 1:], t, model, ball_vel0=vel[:, 0], **kwargs)
 
     def bind(self, model: mujoco.MjModel, body: BodyModel) -> None:
@@ -199,21 +203,25 @@ class BallHit(EpisodicCostTask):
     def reset(self, model, data, rng) -> None:
         if self.qvel_noise > 0:
             data.qvel[self._dadr] = rng.normal(0.0, self.qvel_noise, size=self._dadr.size)
-        data.qpos[self._bq:self._bq + 3] = self.ball_start
-        data.qpos[self._bq + 3:self._bq + 7] = (1.0, 0.0, 0.0, 0.0)
-        data.qvel[self._bv:self._bv + 6] = 0.0
+        data.qpos[self._bq : self._bq + 3] = self.ball_start
+        data.qpos[self._bq + 3 : self._bq + 7] = (1.0, 0.0, 0.0, 0.0)
+        data.qvel[self._bv : self._bv + 6] = 0.0
 
     def obs_terms(self) -> list[ObsTerm]:
         return [ObsTerm("ball_position", 3), ObsTerm("ball_velocity", 3), ObsTerm("hand_position", 3)]
 
     def observe(self, model, data) -> list[np.ndarray]:
-        return [data.qpos[self._bq:self._bq + 3], data.qvel[self._bv:self._bv + 3], data.site_xpos[self._hand]]
+        return [data.qpos[self._bq : self._bq + 3], data.qvel[self._bv : self._bv + 3], data.site_xpos[self._hand]]
 
     def step_info(self, model, data, traj) -> dict:
-        vel = traj.qvel[0, :, self._bv:self._bv + 3]
+        vel = traj.qvel[0, :, self._bv : self._bv + 3]
         t = traj.dt * np.arange(1, vel.shape[0])
         hit = bool(free_fall_deviation(vel[1:], t, self._g, vel[0]).max() > self.hit_tol)
-        delta = data.qpos[self._bq:self._bq + 3] - data.site_xpos[self._hand]
+        delta = data.qpos[self._bq : self._bq + 3] - data.site_xpos[self._hand]
         gap = math.sqrt(float(delta @ delta)) - self._offset
-        return {"distance": max(gap, 0.0), "hit": hit, "hit_speed": -self._totals["hit_speed"],
-                "ball_speed_down": float(data.qvel[self._bv:self._bv + 3] @ self._g_hat)}
+        return {
+            "distance": max(gap, 0.0),
+            "hit": hit,
+            "hit_speed": -self._totals["hit_speed"],
+            "ball_speed_down": float(data.qvel[self._bv : self._bv + 3] @ self._g_hat),
+        }

@@ -96,7 +96,7 @@ def satisfy_joint_equalities(model: mujoco.MjModel, data: mujoco.MjData) -> None
             continue
         a2 = model.jnt_qposadr[model.eq_obj2id[i]]
         x = data.qpos[a2] - model.qpos0[a2]
-        data.qpos[a1] = model.qpos0[a1] + sum(model.eq_data[i, k] * x ** k for k in range(5))
+        data.qpos[a1] = model.qpos0[a1] + sum(model.eq_data[i, k] * x**k for k in range(5))
 
 
 class Hopping(Task):
@@ -189,8 +189,9 @@ class Hopping(Task):
         vertical = [j for j in slides if abs(model.jnt_axis[j, 2]) > 0.5]
         forward = [j for j in slides if abs(model.jnt_axis[j, 0]) > 0.5]
         if not vertical or not forward:
-            raise ValueError(f"hopping: the root body {self.root_body!r} needs a planar root "
-                             "(a vertical and a forward slide joint)")
+            raise ValueError(
+                f"hopping: the root body {self.root_body!r} needs a planar root (a vertical and a forward slide joint)"
+            )
         self._root_z, self._root_x = vertical[0], forward[0]
         self._root_hinge = kinds.get(int(mujoco.mjtJoint.mjJNT_HINGE))
         joints = [model.joint(name) for name in body.joints]
@@ -202,7 +203,8 @@ class Hopping(Task):
         self._drawn = np.array(drawn, dtype=int)
         index = {name: i for i, name in enumerate(body.joints)}
         self._mirror = [
-            (i, index[body.joints[i][:-2] + "_r"]) for i in drawn
+            (i, index[body.joints[i][:-2] + "_r"])
+            for i in drawn
             if self.symmetric and body.joints[i].endswith("_l") and body.joints[i][:-2] + "_r" in index
         ]
         self._body_geoms = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] != 0])
@@ -241,9 +243,14 @@ class Hopping(Task):
     # --- observation -----------------------------------------------------------------------
     def obs_terms(self) -> list[ObsTerm]:
         return [
-            ObsTerm("pelvis_height", 1), ObsTerm("pelvis_angle", 1), ObsTerm("root_velocity", 3),
-            ObsTerm("head_position", 2), ObsTerm("torso_angle", 1), ObsTerm("com_height", 1),
-            ObsTerm("com_velocity", 2), ObsTerm("foot_contact", 2),
+            ObsTerm("pelvis_height", 1),
+            ObsTerm("pelvis_angle", 1),
+            ObsTerm("root_velocity", 3),
+            ObsTerm("head_position", 2),
+            ObsTerm("torso_angle", 1),
+            ObsTerm("com_height", 1),
+            ObsTerm("com_velocity", 2),
+            ObsTerm("foot_contact", 2),
         ]
 
     def foot_contact(self, data) -> np.ndarray:
@@ -252,8 +259,9 @@ class Hopping(Task):
         n = data.ncon
         if n:
             g1, g2 = data.contact.geom1[:n], data.contact.geom2[:n]
-            side = np.where(self._is_floor[g1], self._foot_of_geom[g2],
-                            np.where(self._is_floor[g2], self._foot_of_geom[g1], -1))
+            side = np.where(
+                self._is_floor[g1], self._foot_of_geom[g2], np.where(self._is_floor[g2], self._foot_of_geom[g1], -1)
+            )
             out[side[side >= 0]] = 1.0
         return out
 
@@ -270,8 +278,9 @@ class Hopping(Task):
         return [
             np.array([pelvis[2]]),
             np.array([_pitch(data.site_xmat[self._pelvis])]),
-            np.array([data.qvel[model.jnt_dofadr[self._root_x]], data.qvel[model.jnt_dofadr[self._root_z]],
-                      pitch_rate]),
+            np.array(
+                [data.qvel[model.jnt_dofadr[self._root_x]], data.qvel[model.jnt_dofadr[self._root_z]], pitch_rate]
+            ),
             np.array([skull[0] - pelvis[0], skull[2]]),
             np.array([_pitch(data.site_xmat[self._torso])]),
             np.array([data.subtree_com[self._root, 2]]),
@@ -319,8 +328,11 @@ class Hopping(Task):
             "joint_limit": self.lambda_joint * self.leg_pain(data),
         }
         info = {
-            "com_height": com_z, "com_velocity": vz, "torso_angle": _pitch(data.site_xmat[self._torso]),
-            "pelvis_height": float(data.site_xpos[self._pelvis, 2]), "fall": fall,
+            "com_height": com_z,
+            "com_velocity": vz,
+            "torso_angle": _pitch(data.site_xmat[self._torso]),
+            "pelvis_height": float(data.site_xpos[self._pelvis, 2]),
+            "fall": fall,
         }
         return StepResult(sum(terms.values()), terms, terminated, info)
 

@@ -35,8 +35,16 @@ DURATION = 0.6  # s: push-off from the squat takes about 0.3-0.4 s; the rest is 
 COST_TERMS = ("height", "drift")
 
 
-def jump_cost(com_pos, com_vel, clearance, *, gravity: float = 9.81, com0=None, divergence_cost: float = 1e6,
-              clearance_tol: float = 0.0) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def jump_cost(
+    com_pos,
+    com_vel,
+    clearance,
+    *,
+    gravity: float = 9.81,
+    com0=None,
+    divergence_cost: float = 1e6,
+    clearance_tol: float = 0.0,
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Pandy's jump cost of a batch of trajectories.
 
     Args:
@@ -54,11 +62,15 @@ def jump_cost(com_pos, com_vel, clearance, *, gravity: float = 9.81, com0=None, 
     """
     p, v, f = (np.asarray(a, dtype=float) for a in (com_pos, com_vel, clearance))
     if p.ndim < 2 or p.shape[-1] != 3 or v.shape != p.shape or f.shape[:-1] != p.shape[:-1]:
-        raise ValueError(f"jump_cost: com_pos, com_vel (..., T, 3) and clearance (..., T, k) must agree, "
-                         f"got {p.shape}, {v.shape}, {f.shape}")
+        raise ValueError(
+            f"jump_cost: com_pos, com_vel (..., T, 3) and clearance (..., T, k) must agree, "
+            f"got {p.shape}, {v.shape}, {f.shape}"
+        )
     if not gravity > 0:
         raise ValueError(f"jump_cost: gravity must be positive, got {gravity!r}")
-    c0 = np.zeros(p.shape[:-2] + (3,)) if com0 is None else np.broadcast_to(np.asarray(com0, float), p.shape[:-2] + (3,))
+    c0 = (
+        np.zeros(p.shape[:-2] + (3,)) if com0 is None else np.broadcast_to(np.asarray(com0, float), p.shape[:-2] + (3,))
+    )
     k = liftoff_index(f, clearance_tol)[..., None, None]
     at_p = np.take_along_axis(p, np.broadcast_to(k, p.shape[:-2] + (1, 3)), axis=-2)[..., 0, :]
     at_v = np.take_along_axis(v, np.broadcast_to(k, p.shape[:-2] + (1, 3)), axis=-2)[..., 0, :]
@@ -66,8 +78,11 @@ def jump_cost(com_pos, com_vel, clearance, *, gravity: float = 9.81, com0=None, 
         height = -(at_p[..., 2] + np.maximum(at_v[..., 2], 0.0) ** 2 / (2.0 * gravity))
         drift = np.abs(at_p[..., 0] - c0[..., 0]) + np.abs(at_p[..., 1] - c0[..., 1])
     bad = ~(np.isfinite(p).all((-1, -2)) & np.isfinite(v).all((-1, -2)) & np.isfinite(f).all((-1, -2)))
-    terms = {"height": np.where(bad, 0.0, height), "drift": np.where(bad, 0.0, drift),
-             "divergence": np.where(bad, divergence_cost, 0.0)}
+    terms = {
+        "height": np.where(bad, 0.0, height),
+        "drift": np.where(bad, 0.0, drift),
+        "divergence": np.where(bad, divergence_cost, 0.0),
+    }
     return terms["height"] + terms["drift"] + terms["divergence"], terms
 
 
@@ -119,14 +134,17 @@ class FullBodyJump(EpisodicCostTask):
 
     def trajectory_cost(self, com_pos, com_vel, clearance, **kwargs):
         """:func:`jump_cost` with this task's gravity and lift-off threshold."""
-        return jump_cost(com_pos, com_vel, clearance, **{"gravity": self._g, "clearance_tol": self.clearance_tol, **kwargs})
+        return jump_cost(
+            com_pos, com_vel, clearance, **{"gravity": self._g, "clearance_tol": self.clearance_tol, **kwargs}
+        )
 
     def episode_cost(self, traj, model: mujoco.MjModel):
         """The cost of batched rollouts, from their COM and foot sensors (``traj.sensordata``)."""
         s, sl = traj.sensordata, self._sl
         clearance = foot_clearance(s[:, 1:, sl["feet"]], self._radii)
-        return self.trajectory_cost(s[:, 1:, sl["com_pos"]], s[:, 1:, sl["com_vel"]], clearance,
-                                    com0=s[:, 0, sl["com_pos"]])
+        return self.trajectory_cost(
+            s[:, 1:, sl["com_pos"]], s[:, 1:, sl["com_vel"]], clearance, com0=s[:, 0, sl["com_pos"]]
+        )
 
     def reset(self, model, data, rng) -> None:
         data.qpos[:] = self.start_qpos
@@ -143,5 +161,9 @@ class FullBodyJump(EpisodicCostTask):
     def step_info(self, model, data, traj) -> dict:
         clearance = foot_clearance(traj.sensordata[0, 1:, self._sl["feet"]], self._radii)
         air = (clearance > self.clearance_tol).all(-1)
-        return {"com_height": float(data.sensordata[self._sl["com_pos"]][2]), "airborne": bool(air[-1]),
-                "lifted_off": bool(air.any()), "jump_height": -self._totals.get("height", 0.0)}
+        return {
+            "com_height": float(data.sensordata[self._sl["com_pos"]][2]),
+            "airborne": bool(air[-1]),
+            "lifted_off": bool(air.any()),
+            "jump_height": -self._totals.get("height", 0.0),
+        }

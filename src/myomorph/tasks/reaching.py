@@ -74,7 +74,10 @@ class Reaching(Task):
         self.constant = number("reaching", "constant", constant)
         self.reach_distance = number("reaching", "reach_distance", reach_distance, positive=True)
         self.reach_bonus = number("reaching", "reach_bonus", reach_bonus)
-        self.goal_low, self.goal_high = numbers("reaching", "goal_low", goal_low), numbers("reaching", "goal_high", goal_high)
+        self.goal_low, self.goal_high = (
+            numbers("reaching", "goal_low", goal_low),
+            numbers("reaching", "goal_high", goal_high),
+        )
         if self.goal_low.shape != (2,) or self.goal_high.shape != (2,) or np.any(self.goal_high < self.goal_low):
             raise ValueError("reaching: goal_low and goal_high must be (x, y) pairs with low <= high")
         self.qvel_noise = number("reaching", "qvel_noise", qvel_noise, minimum=0.0)

@@ -156,7 +156,12 @@ class SmoothReach(EpisodicCostTask):
         self.s_theta, self.s_dtheta = _pair("s_theta", s_theta), _pair("s_dtheta", s_dtheta)
         if np.any(self.s_theta <= 0) or np.any(self.s_dtheta <= 0):
             raise ValueError("smooth_reach: s_theta and s_dtheta must be positive")
-        for key, value in (("w_theta", w_theta), ("w_dtheta", w_dtheta), ("w_jerk", w_jerk), ("qvel_noise", qvel_noise)):
+        for key, value in (
+            ("w_theta", w_theta),
+            ("w_dtheta", w_dtheta),
+            ("w_jerk", w_jerk),
+            ("qvel_noise", qvel_noise),
+        ):
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"smooth_reach: {key} must be non-negative and finite, got {value!r}")
         self.w_theta, self.w_dtheta, self.w_jerk = float(w_theta), float(w_dtheta), float(w_jerk)
@@ -165,8 +170,14 @@ class SmoothReach(EpisodicCostTask):
 
     def cost_kwargs(self) -> dict:
         """This task's parameters as keyword arguments of :func:`smooth_reach_cost`."""
-        return dict(theta_des=self.theta_des, s_theta=self.s_theta, s_dtheta=self.s_dtheta,
-                    w_theta=self.w_theta, w_dtheta=self.w_dtheta, w_jerk=self.w_jerk)
+        return dict(
+            theta_des=self.theta_des,
+            s_theta=self.s_theta,
+            s_dtheta=self.s_dtheta,
+            w_theta=self.w_theta,
+            w_dtheta=self.w_dtheta,
+            w_jerk=self.w_jerk,
+        )
 
     def trajectory_cost(self, q, dq, dt, dq0=None, **kwargs):
         """:func:`smooth_reach_cost` with this task's parameters."""

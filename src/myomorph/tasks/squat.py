@@ -39,8 +39,17 @@ def per_joint_scales(joints=fb.JOINTS) -> tuple[np.ndarray, np.ndarray]:
     return np.array([fb.S_THETA[k] for k in kinds]), np.array([fb.S_DTHETA[k] for k in kinds])
 
 
-def squat_cost(q, dq, theta_des, s_theta, s_dtheta, *, w_theta: float = fb.W_THETA, w_dtheta: float = fb.W_DTHETA,
-               divergence_cost: float = 1e6) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def squat_cost(
+    q,
+    dq,
+    theta_des,
+    s_theta,
+    s_dtheta,
+    *,
+    w_theta: float = fb.W_THETA,
+    w_dtheta: float = fb.W_DTHETA,
+    divergence_cost: float = 1e6,
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The squat cost of a batch of trajectories.
 
     Args:
@@ -57,10 +66,13 @@ def squat_cost(q, dq, theta_des, s_theta, s_dtheta, *, w_theta: float = fb.W_THE
         raise ValueError(f"squat_cost: q and dq must both be (..., T, n), got {q.shape} and {dq.shape}")
     with np.errstate(all="ignore"):
         angle = (w_theta / np.asarray(s_theta) * (q - np.asarray(theta_des)) ** 2).sum((-1, -2))
-        velocity = (w_dtheta / np.asarray(s_dtheta) * dq ** 2).sum((-1, -2))
+        velocity = (w_dtheta / np.asarray(s_dtheta) * dq**2).sum((-1, -2))
     bad = ~np.isfinite(angle + velocity)
-    terms = {"angle": np.where(bad, 0.0, angle), "velocity": np.where(bad, 0.0, velocity),
-             "divergence": np.where(bad, divergence_cost, 0.0)}
+    terms = {
+        "angle": np.where(bad, 0.0, angle),
+        "velocity": np.where(bad, 0.0, velocity),
+        "divergence": np.where(bad, divergence_cost, 0.0),
+    }
     return terms["angle"] + terms["velocity"] + terms["divergence"], terms
 
 
@@ -83,8 +95,13 @@ class FullBodySquat(EpisodicCostTask):
     name = "full_body_squat"
     max_episode_steps = int(round(fb.SQUAT_DURATION / 0.01))
 
-    def __init__(self, theta_an: float = fb.SQUAT_ANKLE, w_theta: float = fb.W_THETA, w_dtheta: float = fb.W_DTHETA,
-                 qvel_noise: float = 0.01) -> None:
+    def __init__(
+        self,
+        theta_an: float = fb.SQUAT_ANKLE,
+        w_theta: float = fb.W_THETA,
+        w_dtheta: float = fb.W_DTHETA,
+        qvel_noise: float = 0.01,
+    ) -> None:
         for key, value in (("w_theta", w_theta), ("w_dtheta", w_dtheta), ("qvel_noise", qvel_noise)):
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"full_body_squat: {key} must be non-negative and finite, got {value!r}")

@@ -44,17 +44,29 @@ MORPHOLOGY_OVERRIDES = {"muscle": "hill", **{name: "hill" for name in ABLATIONS}
 
 def _family(task, morphologies, description) -> TaskEntry:
     return TaskEntry(
-        arm_hill, task, morphologies, task.max_episode_steps, description,
-        morphology_defaults=MORPHOLOGY_DEFAULTS, morphology_overrides=MORPHOLOGY_OVERRIDES,
+        arm_hill,
+        task,
+        morphologies,
+        task.max_episode_steps,
+        description,
+        morphology_defaults=MORPHOLOGY_DEFAULTS,
+        morphology_overrides=MORPHOLOGY_OVERRIDES,
     )
 
 
-DOMAIN = Domain("arm_hill", {
-    # pd-gains: PD toward the 90/90 deg target with the gains as the action (Suppl. F.2)
-    "ArmHillSmoothReach": _family(
-        SmoothReach, (*MORPHOLOGIES, "pd-gains", *ABLATIONS),
-        "six-muscle arm (ArmHill) smooth point-reaching to 90/90 deg in 0.9 s (OC/MPC)"),
-    "ArmHillBallHit": _family(
-        BallHit, MORPHOLOGIES,
-        "six-muscle arm (ArmHill) high-velocity ball serve: hit a falling 250 g ball downward (OC/MPC)"),
-})
+DOMAIN = Domain(
+    "arm_hill",
+    {
+        # pd-gains: PD toward the 90/90 deg target with the gains as the action (Suppl. F.2)
+        "ArmHillSmoothReach": _family(
+            SmoothReach,
+            (*MORPHOLOGIES, "pd-gains", *ABLATIONS),
+            "six-muscle arm (ArmHill) smooth point-reaching to 90/90 deg in 0.9 s (OC/MPC)",
+        ),
+        "ArmHillBallHit": _family(
+            BallHit,
+            MORPHOLOGIES,
+            "six-muscle arm (ArmHill) high-velocity ball serve: hit a falling 250 g ball downward (OC/MPC)",
+        ),
+    },
+)

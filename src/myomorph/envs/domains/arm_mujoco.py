@@ -40,12 +40,21 @@ AGENT_PRESETS = {
 
 def _reaching(variant: str, description: str) -> TaskEntry:
     return TaskEntry(
-        arm_mujoco, Reaching, MORPHOLOGIES, 1000, description, {"variant": variant},
-        morphology_defaults=MORPHOLOGY_DEFAULTS, agent_presets=AGENT_PRESETS,
+        arm_mujoco,
+        Reaching,
+        MORPHOLOGIES,
+        1000,
+        description,
+        {"variant": variant},
+        morphology_defaults=MORPHOLOGY_DEFAULTS,
+        agent_presets=AGENT_PRESETS,
     )
 
 
-DOMAIN = Domain("arm_mujoco", {
-    "ArmReachPrecise": _reaching("precise", "ArmMuJoCo precise point-reaching (RL): no early termination"),
-    "ArmReachFast": _reaching("fast", "ArmMuJoCo fast point-reaching (RL): ends within 5 cm of the goal"),
-})
+DOMAIN = Domain(
+    "arm_mujoco",
+    {
+        "ArmReachPrecise": _reaching("precise", "ArmMuJoCo precise point-reaching (RL): no early termination"),
+        "ArmReachFast": _reaching("fast", "ArmMuJoCo fast point-reaching (RL): ends within 5 cm of the goal"),
+    },
+)

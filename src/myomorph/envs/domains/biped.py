@@ -56,14 +56,28 @@ _HOPPING_COMMON = {"return_normalizer": True}
 #: "released-code": the released configs/biped_*_hopping.yaml: batch 256, 1000 env steps between
 #: update blocks of 30 batches (0.03 updates per env step), lr 3e-4 / 3e-4 / 1e-2, no clipping.
 RELEASED_CODE_AGENT = {
-    **_HOPPING_COMMON, "batch_size": 256, "steps_between_batches": 1000, "batch_iterations": 30,
-    "lr_actor": 3e-4, "lr_critic": 3e-4, "lr_dual": 1e-2, "clip_actor": 0.0, "clip_critic": 0.0,
+    **_HOPPING_COMMON,
+    "batch_size": 256,
+    "steps_between_batches": 1000,
+    "batch_iterations": 30,
+    "lr_actor": 3e-4,
+    "lr_critic": 3e-4,
+    "lr_dual": 1e-2,
+    "clip_actor": 0.0,
+    "clip_critic": 0.0,
 }
 #: "paper-table": paper Table 4's hopping column on its common settings: batch 256, 50 env steps
 #: between blocks of 50 batches (1 update per env step), lr 3e-4 / 3e-4 / 1e-2, no clipping.
 PAPER_TABLE_AGENT = {
-    **_HOPPING_COMMON, "batch_size": 256, "steps_between_batches": 50, "batch_iterations": 50,
-    "lr_actor": 3e-4, "lr_critic": 3e-4, "lr_dual": 1e-2, "clip_actor": 0.0, "clip_critic": 0.0,
+    **_HOPPING_COMMON,
+    "batch_size": 256,
+    "steps_between_batches": 50,
+    "batch_iterations": 50,
+    "lr_actor": 3e-4,
+    "lr_critic": 3e-4,
+    "lr_dual": 1e-2,
+    "clip_actor": 0.0,
+    "clip_critic": 0.0,
 }
 #: "perturbation": Table 4's "hopping perturbation" learning rates and clips (the policies of
 #: Fig. 10) on the released-code schedule (Table 4 gives rates, not a schedule, for that column);
@@ -79,11 +93,18 @@ AGENT_PRESETS = {
     },
 }
 
-DOMAIN = Domain("biped", {
-    "BipedHop": TaskEntry(
-        biped, Hopping, MORPHOLOGIES, 1000,
-        "planar Biped periodic hopping (RL): COM vertical velocity reward, falls end the episode; "
-        "symmetric legs, action = lumbar + right leg",
-        morphology_defaults=MORPHOLOGY_DEFAULTS, agent_presets=AGENT_PRESETS,
-    ),
-})
+DOMAIN = Domain(
+    "biped",
+    {
+        "BipedHop": TaskEntry(
+            biped,
+            Hopping,
+            MORPHOLOGIES,
+            1000,
+            "planar Biped periodic hopping (RL): COM vertical velocity reward, falls end the episode; "
+            "symmetric legs, action = lumbar + right leg",
+            morphology_defaults=MORPHOLOGY_DEFAULTS,
+            agent_presets=AGENT_PRESETS,
+        ),
+    },
+)

@@ -40,16 +40,28 @@ MORPHOLOGY_OVERRIDES = {"muscle": "hill", **{name: "hill" for name in ABLATIONS}
 
 def _family(task, morphologies, description) -> TaskEntry:
     return TaskEntry(
-        fb.full_body, task, morphologies, task.max_episode_steps, description,
-        morphology_defaults=MORPHOLOGY_DEFAULTS, morphology_overrides=MORPHOLOGY_OVERRIDES,
+        fb.full_body,
+        task,
+        morphologies,
+        task.max_episode_steps,
+        description,
+        morphology_defaults=MORPHOLOGY_DEFAULTS,
+        morphology_overrides=MORPHOLOGY_OVERRIDES,
     )
 
 
-DOMAIN = Domain("full_body", {
-    "FullBodySquat": _family(
-        FullBodySquat, (*MORPHOLOGIES, *ABLATIONS),
-        "3D FullBody (20 Hill muscles or 8 motors, symmetric legs) squat from standing in 0.9 s (OC/MPC)"),
-    "FullBodyJump": _family(
-        FullBodyJump, MORPHOLOGIES,
-        "3D FullBody maximum-height jump from the squat, Pandy's objective at lift-off (OC/MPC)"),
-})
+DOMAIN = Domain(
+    "full_body",
+    {
+        "FullBodySquat": _family(
+            FullBodySquat,
+            (*MORPHOLOGIES, *ABLATIONS),
+            "3D FullBody (20 Hill muscles or 8 motors, symmetric legs) squat from standing in 0.9 s (OC/MPC)",
+        ),
+        "FullBodyJump": _family(
+            FullBodyJump,
+            MORPHOLOGIES,
+            "3D FullBody maximum-height jump from the squat, Pandy's objective at lift-off (OC/MPC)",
+        ),
+    },
+)

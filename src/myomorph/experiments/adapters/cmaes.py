@@ -35,8 +35,14 @@ def optimise_with_checkpoints(problem: ControlProblem, config: OCConfig, run, st
         run.progress(st.generation, config.generations, unit="gen")
 
     return cmaes.optimize(
-        problem, generations=config.generations, popsize=config.popsize, sigma=config.sigma,
-        x0=config.x0, seed=run.int_seed(stream), callback=after_generation, state=state,
+        problem,
+        generations=config.generations,
+        popsize=config.popsize,
+        sigma=config.sigma,
+        x0=config.x0,
+        seed=run.int_seed(stream),
+        callback=after_generation,
+        state=state,
     )
 
 
@@ -46,8 +52,10 @@ def summarise(problem: ControlProblem, best_x: np.ndarray) -> dict:
     traj = problem.rollouts(best_x[None])
     joints = problem.env.body.joints
     diverged = bool(traj.diverged[0])
-    final = {f"final_angle_{j}": None if diverged else float(traj.qpos[0, -1, problem.env.model.joint(j).qposadr[0]])
-             for j in joints}
+    final = {
+        f"final_angle_{j}": None if diverged else float(traj.qpos[0, -1, problem.env.model.joint(j).qposadr[0]])
+        for j in joints
+    }
     return {"controls": problem.param.controls(best_x)[0], "best_diverged": diverged, **final}
 
 
@@ -63,7 +71,12 @@ def run_cmaes(config: dict, run) -> dict:
         problem.close()
     np.save(run.run_dir / "best_controls.npy", summary.pop("controls"))
     return {
-        "best_cost": state.best_cost, "generations": state.generation, "evaluations": state.evaluations,
-        "diverged": state.diverged, "wall_time": state.wall_time, "dim": problem.dim,
-        "best_x": state.best_x.tolist(), **summary,
+        "best_cost": state.best_cost,
+        "generations": state.generation,
+        "evaluations": state.evaluations,
+        "diverged": state.diverged,
+        "wall_time": state.wall_time,
+        "dim": problem.dim,
+        "best_x": state.best_x.tolist(),
+        **summary,
     }

@@ -65,9 +65,16 @@ def run_mpo_forces(config: dict, run) -> dict:
     result, policy = _train(config, run, FORCES_KEYS)
     env_id, env_kwargs = _env_of(config)
     out = hopping.evaluate_forces(
-        policy, env_id, env_kwargs, sigmas=config["forces_sigmas"], episodes=config["forces_episodes"],
-        seed=config["forces_seed"], p=config["forces_p"], joints=tuple(config["forces_joints"]),
-        root=config["forces_root"], trace_episodes=config["forces_trace_episodes"],
+        policy,
+        env_id,
+        env_kwargs,
+        sigmas=config["forces_sigmas"],
+        episodes=config["forces_episodes"],
+        seed=config["forces_seed"],
+        p=config["forces_p"],
+        joints=tuple(config["forces_joints"]),
+        root=config["forces_root"],
+        trace_episodes=config["forces_trace_episodes"],
     )
     hopping.save(out, run.run_dir / "forces.npz")
     result["forces_relative"] = [float(x) for x in out["relative"]]

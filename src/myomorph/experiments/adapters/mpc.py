@@ -41,22 +41,47 @@ def run_mpc(config: dict, run) -> dict:
     open_loop = EnvLoop(make_env(**plant), cfg.reset_seed).simulate(plan[None])
     open_loop_cost = float(np.asarray(cost(open_loop)[0])[0])
     result = closed_loop(
-        args, plan, t_pred=cfg.t_pred, knot=cfg.knot, maxeval=cfg.maxeval or None,
-        plant_args=plant, seed=cfg.reset_seed, cost=cost, divergence_penalty=cfg.divergence_penalty,
-        progress=lambda k, n: run.progress(k, n, unit="mpc step"), tail=cfg.tail,
+        args,
+        plan,
+        t_pred=cfg.t_pred,
+        knot=cfg.knot,
+        maxeval=cfg.maxeval or None,
+        plant_args=plant,
+        seed=cfg.reset_seed,
+        cost=cost,
+        divergence_penalty=cfg.divergence_penalty,
+        progress=lambda k, n: run.progress(k, n, unit="mpc step"),
+        tail=cfg.tail,
     )
     extra = {}
     model = model_env.model
     if model.njnt and model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE:  # a free root: its height (Fig. 9)
-        extra = {"hip_height": result.trajectory.qpos[0][:, 2], "open_loop_hip_height": open_loop.qpos[0][:, 2],
-                 "hip_force": np.asarray(cfg.hip_force), "hip_force_window": np.asarray(cfg.hip_force_window)}
-    np.savez(run.run_dir / "mpc_trajectory.npz", qpos=result.trajectory.qpos[0], qvel=result.trajectory.qvel[0],
-             controls=result.controls, open_loop_qpos=open_loop.qpos[0], plan=plan,
-             cost_over_time=cost_over_time(result.trajectory, cost), dt=result.trajectory.dt, **extra)
+        extra = {
+            "hip_height": result.trajectory.qpos[0][:, 2],
+            "open_loop_hip_height": open_loop.qpos[0][:, 2],
+            "hip_force": np.asarray(cfg.hip_force),
+            "hip_force_window": np.asarray(cfg.hip_force_window),
+        }
+    np.savez(
+        run.run_dir / "mpc_trajectory.npz",
+        qpos=result.trajectory.qpos[0],
+        qvel=result.trajectory.qvel[0],
+        controls=result.controls,
+        open_loop_qpos=open_loop.qpos[0],
+        plan=plan,
+        cost_over_time=cost_over_time(result.trajectory, cost),
+        dt=result.trajectory.dt,
+        **extra,
+    )
     return {
-        "warm_start_cost": warm.best_cost, "open_loop_cost_on_plant": open_loop_cost,
-        "mpc_cost": result.cost, "mpc_evaluations": result.evaluations, "mpc_wall_time": result.wall_time,
-        "warm_start_evaluations": warm.evaluations, "load_mass": cfg.load_mass,
-        "hip_force": list(cfg.hip_force), "mpc_minus_open_loop": result.cost - open_loop_cost,
+        "warm_start_cost": warm.best_cost,
+        "open_loop_cost_on_plant": open_loop_cost,
+        "mpc_cost": result.cost,
+        "mpc_evaluations": result.evaluations,
+        "mpc_wall_time": result.wall_time,
+        "warm_start_evaluations": warm.evaluations,
+        "load_mass": cfg.load_mass,
+        "hip_force": list(cfg.hip_force),
+        "mpc_minus_open_loop": result.cost - open_loop_cost,
         "diverged": bool(result.trajectory.diverged[0]),
     }

@@ -67,9 +67,14 @@ def run_mpo(config: dict, run) -> dict:
     """Train MPO as the config says (keys of ``MPO_DEFAULTS``), resuming if interrupted."""
     settings = training_config(config)
     schedule = TrainSchedule.from_dict({k: settings[k] for k in TrainSchedule().to_dict()})
-    result = train(settings["env_id"], MPOConfig.from_dict(settings["agent"]),
-                   env_kwargs=settings.get("env_kwargs", {}), verbose=bool(settings["verbose"]),
-                   run=run, **schedule.to_dict())
+    result = train(
+        settings["env_id"],
+        MPOConfig.from_dict(settings["agent"]),
+        env_kwargs=settings.get("env_kwargs", {}),
+        verbose=bool(settings["verbose"]),
+        run=run,
+        **schedule.to_dict(),
+    )
     result = {k: v for k, v in result.items() if k != "env_state"}
     if config["robustness"] is not None:
         from myomorph.rl import robustness
