@@ -16,6 +16,7 @@ import numpy as np
 from myomorph.envs import make_env
 from myomorph.optim import cmaes
 from myomorph.optim.problem import ControlProblem
+from myomorph.studies.tau_max import replay_peak
 
 TASKS = ("FullBodySquat", "FullBodyJump")
 
@@ -38,15 +39,7 @@ def peak_torques(
             controls = problem.param.controls(state.best_x)[0]
         finally:
             problem.close()
-        env = make_env(task, "muscle")
-        env.reset(seed=0)
-        peak = np.zeros(len(env.body.joints))
-        for u in controls:
-            info = env.step(u)[4]
-            if info["diverged"]:
-                break
-            peak = np.maximum(peak, np.abs(info["actuator"]["joint_torque"]))
-        peaks.append(peak)
+        peaks.append(replay_peak(task, controls))
         costs.append(float(state.best_cost))
     return np.array(peaks), costs
 

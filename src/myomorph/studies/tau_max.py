@@ -38,16 +38,22 @@ def peak_torques(
         state = cmaes.optimize(problem, generations=generations, seed=seed)
         controls = problem.param.controls(state.best_x)[0]
         problem.close()
-        env = make_env(task, "muscle")
-        env.reset(seed=0)
-        peak = np.zeros(len(env.body.joints))
-        for u in controls:
-            info = env.step(u)[4]
-            if info["diverged"]:
-                break
-            peak = np.maximum(peak, np.abs(info["actuator"]["joint_torque"]))
-        peaks.append(peak)
+        peaks.append(replay_peak(task, controls))
     return np.array(peaks)
+
+
+def replay_peak(task: str, controls: np.ndarray, morphology: str = "muscle") -> np.ndarray:
+    """The largest |joint torque| per controlled joint while the env replays ``controls`` from its
+    reset state (seed 0), up to a divergence."""
+    env = make_env(task, morphology)
+    env.reset(seed=0)
+    peak = np.zeros(len(env.body.joints))
+    for u in controls:
+        info = env.step(u)[4]
+        if info["diverged"]:
+            break
+        peak = np.maximum(peak, np.abs(info["actuator"]["joint_torque"]))
+    return peak
 
 
 def main() -> None:
