@@ -206,6 +206,19 @@ class Morphology(abc.ABC):
         self._joints = tuple(body.joints)
 
 
+def muscle_info(joint_torque: np.ndarray, block: np.ndarray, n: int) -> dict[str, np.ndarray]:
+    """``info["actuator"]`` of a muscle morphology whose observation block is the four muscle
+    terms (length, velocity, force, activation; ``n`` muscles each), as views of that block
+    (plain slices: the cheapest way to take them)."""
+    return {
+        "joint_torque": joint_torque,
+        "activation": block[3 * n :],
+        "length": block[:n],
+        "velocity": block[n : 2 * n],
+        "force": block[2 * n : 3 * n],
+    }
+
+
 def fast_index(indices) -> slice | np.ndarray:
     """A slice when the indices are contiguous and increasing (cheaper to apply), else an array."""
     arr = np.asarray(indices, dtype=int)

@@ -20,7 +20,7 @@ import numpy as np
 from myomorph.models.base import ASSETS, BodyModel
 from myomorph.morphologies import hill_kernels as hk
 from myomorph.morphologies._actuators import add_joint_actuator
-from myomorph.morphologies.base import Morphology
+from myomorph.morphologies.base import Morphology, muscle_info
 from myomorph.muscles import (
     HILL_FIELDS,
     ActivationParams,
@@ -584,14 +584,7 @@ class HillMuscle(Morphology):
         return [self._S[self._cur, 1, 0], self._W[4, 0], self._W[3, 0], self._W[5, 0]]
 
     def actuator_info(self, model, data, block) -> dict[str, np.ndarray]:
-        n = len(self._tendons)
-        return {
-            "joint_torque": self.joint_torque(model, data),
-            "activation": block[3 * n :],
-            "length": block[:n],
-            "velocity": block[n : 2 * n],
-            "force": block[2 * n : 3 * n],
-        }
+        return muscle_info(self.joint_torque(model, data), block, len(self._tendons))
 
     @property
     def state(self) -> np.ndarray:

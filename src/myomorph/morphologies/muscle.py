@@ -40,7 +40,7 @@ import numpy as np
 from myomorph.checks import number
 from myomorph.models.base import BodyModel
 from myomorph.morphologies._actuators import add_joint_actuator
-from myomorph.morphologies.base import Morphology, check_positive, fast_index
+from myomorph.morphologies.base import Morphology, check_positive, fast_index, muscle_info
 from myomorph.terms import ObsTerm
 
 
@@ -184,15 +184,7 @@ class MusclePair(Morphology):
         return [ObsTerm(t, n) for t in ("muscle_length", "muscle_velocity", "muscle_force", "muscle_activation")]
 
     def actuator_info(self, model, data, block) -> dict[str, np.ndarray]:
-        n = self._n_muscles
-        # views of the observation: plain slices are the cheapest way to take them
-        return {
-            "joint_torque": self.joint_torque(model, data),
-            "activation": block[3 * n :],
-            "length": block[:n],
-            "velocity": block[n : 2 * n],
-            "force": block[2 * n : 3 * n],
-        }
+        return muscle_info(self.joint_torque(model, data), block, self._n_muscles)
 
     def joint_angles(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Joint angle and velocity of each muscle's joint (repeated per muscle)."""
