@@ -76,3 +76,13 @@ def test_a_complex_action_is_an_error():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="complex"):
         env.step(np.array([0.1 + 1j, 0.0]))
+
+
+def test_an_unknown_task_or_morphology_in_a_spec_fails_at_validation():
+    from myomorph.experiments import SpecError, parse_spec
+
+    spec = 'name = "x"\nlearner = "cmaes"\nseeds = [1]\n[base]\ntask = "{task}"\nmorphology = "{morph}"\n'
+    with pytest.raises(SpecError, match="unknown task 'Flying'"):
+        parse_spec(spec.format(task="Flying", morph="torque")).expand()
+    with pytest.raises(SpecError, match="no morphology 'wings'"):
+        parse_spec(spec.format(task="ArmHillSmoothReach", morph="wings")).expand()

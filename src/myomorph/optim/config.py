@@ -18,6 +18,7 @@ import typing
 from dataclasses import dataclass
 from typing import Any
 
+from myomorph.envs import TASKS
 from myomorph.perturbations import AddedMass, HipForce
 
 INTERPOLATIONS = ("hold", "linear")
@@ -168,6 +169,14 @@ class OCConfig(TypedConfig):
 
     def __post_init__(self) -> None:
         name = type(self).__name__
+        _check(name, self.task in TASKS, f"unknown task {self.task!r}; known: {sorted(TASKS)}")
+        if self.task in TASKS:
+            known = TASKS[self.task].morphologies
+            _check(
+                name,
+                self.morphology in known,
+                f"task {self.task!r} has no morphology {self.morphology!r}; choose from {list(known)}",
+            )
         _check(name, self.duration >= 0, f"duration must be >= 0 (0: the task's episode), got {self.duration!r}")
         _check(name, self.c > 0, f"c (the control resolution) must be positive, got {self.c!r}")
         _check(
