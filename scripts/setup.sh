@@ -7,4 +7,4 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-.venv/bin/python -m pip install -q -e ".[${MYOMORPH_EXTRAS:-dev,rl,ray}]"
+.venv/bin/python -m pip install -q -e ".[${MYOMORPH_EXTRAS:-dev,rl,ray,video}]"
