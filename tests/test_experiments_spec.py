@@ -181,3 +181,19 @@ def test_load_by_name_and_by_path(tmp_path):
     assert load_spec(str(path)).source == str(path)
     with pytest.raises(SpecError, match="no spec file 'nosuch'.*shipped: .*toy"):
         load_spec("nosuch")
+
+
+def test_run_ids_change_with_the_bodys_defaults(monkeypatch):
+    # a body's defaults (torque limits, the muscle rule) shape the results, so they are part of
+    # the run id: changing them makes new runs instead of reusing finished ones
+    import dataclasses
+
+    from myomorph.envs import TASKS
+
+    before = {r.run_id for r in load_spec("main_smooth_reach").expand()}
+    entry = TASKS["ArmHillSmoothReach"]
+    defaults = {**entry.morphology_defaults, "torque": {"tau_max": (1.0, 1.0)}}
+    monkeypatch.setitem(TASKS, "ArmHillSmoothReach", dataclasses.replace(entry, morphology_defaults=defaults))
+    after = {r.run_id for r in load_spec("main_smooth_reach").expand()}
+    changed = before ^ after
+    assert changed and all(rid.startswith("torque") for rid in changed)

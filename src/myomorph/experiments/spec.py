@@ -159,7 +159,7 @@ class Spec:
             for cell in combos:
                 config = {**config0, **cell}
                 run = RunSpec(
-                    run_id=run_id(self.learner, config, seed, cell),
+                    run_id=run_id(self.learner, config, seed, cell, body_defaults(config)),
                     learner=self.learner,
                     seed=seed,
                     cell=cell,
@@ -194,11 +194,30 @@ def canonical_json(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
 
 
-def run_id(learner: str, config: dict, seed: int, cell: dict | None = None) -> str:
-    """``<cell values>_s<seed>-<10 hex of sha256(learner, config, seed)>``."""
-    digest = hashlib.sha256(canonical_json({"learner": learner, "config": config, "seed": seed}).encode()).hexdigest()[
-        :10
-    ]
+def body_defaults(config: dict) -> dict:
+    """What the body's domain adds to a run of ``config`` (its task and morphology): the
+    morphology's defaults on that body and the implementation a name maps to. Part of the run id,
+    so a change of a body's defaults (a torque limit, a muscle rule) makes new runs instead of
+    silently reusing finished ones; {} where the config names no registered task."""
+    from myomorph.envs import TASKS
+
+    entry = TASKS.get(config.get("task")) if isinstance(config.get("task"), str) else None
+    morphology = config.get("morphology")
+    if entry is None or not isinstance(morphology, str):
+        return {}
+    out = {}
+    if entry.morphology_defaults.get(morphology):
+        out["defaults"] = entry.morphology_defaults[morphology]
+    override = entry.morphology_overrides.get(morphology)
+    if override is not None:
+        out["implementation"] = override if isinstance(override, str) else getattr(override, "__qualname__", "?")
+    return out
+
+
+def run_id(learner: str, config: dict, seed: int, cell: dict | None = None, body: dict | None = None) -> str:
+    """``<cell values>_s<seed>-<10 hex of sha256(learner, config, seed[, body defaults])>``."""
+    key = {"learner": learner, "config": config, "seed": seed, **({"body": body} if body else {})}
+    digest = hashlib.sha256(canonical_json(key).encode()).hexdigest()[:10]
     parts = [re.sub(r"[^A-Za-z0-9.+-]+", "-", str(v)).strip("-") for v in (cell or {}).values()]
     prefix = "_".join([p for p in parts if p] + [f"s{seed}"])[:80]
     return f"{prefix}-{digest}"
