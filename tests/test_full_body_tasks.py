@@ -202,20 +202,12 @@ def _squat_stimulation(steps=90):
 
 def test_hill_force_balance_at_every_step_of_a_squat():
     from myomorph.envs.base import MorphologyEnv
-    from myomorph.morphologies.hill import HillMuscle
+    from hill_recording import RecordingHillMuscle
+
     from myomorph.muscles import hill as ref
     from myomorph.tasks.squat import FullBodySquat
 
-    class Recording(HillMuscle):
-        def __init__(self, **kw):
-            super().__init__(**kw)
-            self.log = []
-
-        def update_forces(self, model, data):
-            super().update_forces(model, data)
-            self.log.append((self._W[1, 0].copy(), self._W[2, 0].copy(), *self.state, self._W[3, 0].copy()))
-
-    morph = Recording(params=fb.hill_params())
+    morph = RecordingHillMuscle(params=fb.hill_params())
     morph.symmetric = True
     env = MorphologyEnv(fb.full_body(), morph, FullBodySquat(qvel_noise=0.0))
     env.reset(seed=0)

@@ -13,6 +13,8 @@ import pytest
 
 pytest.importorskip("numba")
 
+from hill_recording import RecordingHillMuscle  # noqa: E402
+
 from myomorph.envs import MorphologyEnv  # noqa: E402
 from myomorph.morphologies import make_morphology  # noqa: E402
 from myomorph.morphologies import hill_kernels as hk  # noqa: E402
@@ -244,20 +246,8 @@ def test_zero_stimulation_settles_under_gravity_for_10_s():
 
 
 # --- item 6: force balance ---------------------------------------------------------------------
-class _Recording(HillMuscle):
-    """Records (l_MTC, dl_MTC, gamma, l_CE, F_MTU) at every force update."""
-
-    def __init__(self, **kw):
-        super().__init__(**kw)
-        self.log = []
-
-    def update_forces(self, model, data):
-        super().update_forces(model, data)
-        self.log.append((self._W[1, 0].copy(), self._W[2, 0].copy(), *self.state, self._W[3, 0].copy()))
-
-
 def test_force_balance_at_every_step_of_a_coupled_simulation():
-    morph = _Recording()
+    morph = RecordingHillMuscle()
     env = make(morph)
     run(env, reaching_pattern())
     assert len(morph.log) > 900
