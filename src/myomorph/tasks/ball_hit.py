@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from myomorph.models.arm_hill import BALL_RADIUS, BALL_START, HAND_RADIUS, sensor_slices
+from myomorph.checks import number
 from myomorph.models.base import BodyModel
 from myomorph.tasks.base import EpisodicCostTask
 from myomorph.terms import ObsTerm
@@ -147,8 +148,7 @@ class BallHit(EpisodicCostTask):
         qvel_noise: float = 0.01,
     ) -> None:
         for key, value in (("hit_tol", hit_tol), ("miss_weight", miss_weight), ("qvel_noise", qvel_noise)):
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"ball_hit: {key} must be non-negative and finite, got {value!r}")
+            number("ball_hit", key, value, minimum=0.0)  # finite, >= 0, names the parameter
         if not hit_tol > 0:
             raise ValueError(f"ball_hit: hit_tol must be positive, got {hit_tol!r}")
         if window is not None and not window >= 0:

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 import importlib
+from myomorph.checks import number
 from myomorph.models.base import BodyModel
 from myomorph.tasks._full_body import (
     add_sensors,
@@ -115,8 +116,7 @@ class FullBodyJump(EpisodicCostTask):
 
     def __init__(self, theta_an: float = fb.SQUAT_ANKLE, qvel_noise: float = 0.01, clearance_tol: float = 0.0) -> None:
         for key, value in (("qvel_noise", qvel_noise), ("clearance_tol", clearance_tol)):
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"full_body_jump: {key} must be non-negative and finite, got {value!r}")
+            number("full_body_jump", key, value, minimum=0.0)  # finite, >= 0, names the parameter
         fb.squat_targets(theta_an)  # validates
         self.theta_an, self.qvel_noise, self.clearance_tol = float(theta_an), float(qvel_noise), float(clearance_tol)
         super().__init__()

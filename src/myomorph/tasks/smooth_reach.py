@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from myomorph.models.arm_hill import remove_ball
+from myomorph.checks import number
 from myomorph.models.base import BodyModel
 from myomorph.tasks.base import EpisodicCostTask
 from myomorph.terms import ObsTerm
@@ -162,8 +163,7 @@ class SmoothReach(EpisodicCostTask):
             ("w_jerk", w_jerk),
             ("qvel_noise", qvel_noise),
         ):
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"smooth_reach: {key} must be non-negative and finite, got {value!r}")
+            number("smooth_reach", key, value, minimum=0.0)  # finite, >= 0, names the parameter
         self.w_theta, self.w_dtheta, self.w_jerk = float(w_theta), float(w_dtheta), float(w_jerk)
         self.qvel_noise = float(qvel_noise)
         super().__init__()

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 import importlib
+from myomorph.checks import number
 from myomorph.models.base import BodyModel
 from myomorph.tasks._full_body import add_sensors, controlled_addresses
 from myomorph.tasks.base import EpisodicCostTask
@@ -103,8 +104,7 @@ class FullBodySquat(EpisodicCostTask):
         qvel_noise: float = 0.01,
     ) -> None:
         for key, value in (("w_theta", w_theta), ("w_dtheta", w_dtheta), ("qvel_noise", qvel_noise)):
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"full_body_squat: {key} must be non-negative and finite, got {value!r}")
+            number("full_body_squat", key, value, minimum=0.0)  # finite, >= 0, names the parameter
         if not (np.isfinite(theta_an) and abs(theta_an) < math.pi / 2):
             raise ValueError(f"full_body_squat: theta_an must be an angle in (-pi/2, pi/2) rad, got {theta_an!r}")
         self.theta_an = float(theta_an)
