@@ -385,3 +385,51 @@ def test_sigkilled_myomorph_train_resumes_to_the_uninterrupted_run(tmp_path):
     _assert_same_state(_weights(straight), _weights(killed))
     events = [e["event"] for e in map(json.loads, (killed / "events.jsonl").open())]
     assert events.count("resume") >= 1 and events[-1] == "done"
+
+
+def test_reaching_logs_the_final_hand_goal_distance(tmp_path):
+    from myomorph.rl.trainer import run_test_episodes
+
+    result = train(
+        "myomorph/ArmReachPrecise-torque-v0",
+        MPOConfig.from_dict({**TINY, "steps_before_batches": 50}),
+        steps=100,
+        seed=0,
+        out_dir=tmp_path,
+        test_episodes=2,
+        epoch_steps=100,
+        verbose=False,
+    )
+    (row,) = read_log(tmp_path / "metrics.csv")
+    logged = float(row["test_final_distance_mean"])
+    assert result["test_final_distance_mean"] == logged
+    # the same number as the hand site's distance to the goal body after replaying the episodes
+    import gymnasium as gym
+
+    from myomorph.rl.trainer import TEST_ENVS, int_seeds
+
+    env = gym.make("myomorph/ArmReachPrecise-torque-v0")
+    _, _, distances = run_test_episodes(load_policy(tmp_path).agent, env, int_seeds(0, 2, (TEST_ENVS, 0)))
+    data = env.unwrapped.data
+    last = np.linalg.norm(data.site("hand").xpos - data.body("goal").xpos)
+    assert len(distances) == 2 and math.isclose(distances[-1], last, rel_tol=1e-9)
+    assert math.isclose(np.mean(distances), logged, rel_tol=1e-12) and 0.0 < logged < 2.0
+    # Pendulum reports no distance: the column stays empty
+    assert _train(tmp_path / "pendulum", 100)["test_final_distance_mean"] is None
+
+
+def test_a_log_without_a_newer_column_still_resumes(tmp_path, monkeypatch):
+    from myomorph.rundir import RunContext
+
+    log_metrics = RunContext.log_metrics
+
+    def older_log(self, row):  # a run started before the column existed
+        log_metrics(self, {k: v for k, v in row.items() if k != "test_final_distance_mean"})
+
+    monkeypatch.setattr(RunContext, "log_metrics", older_log)
+    _train(tmp_path, 100)
+    monkeypatch.setattr(RunContext, "log_metrics", log_metrics)
+    _train(tmp_path, 200)
+    resumed = read_log(tmp_path / "metrics.csv")
+    assert len(resumed) == 2 and "test_final_distance_mean" not in resumed[1]
+    assert list(resumed[1]) == [c for c in COLUMNS if c != "test_final_distance_mean"]

@@ -26,6 +26,7 @@ COLUMNS = (
     "test_return_mean",
     "test_return_std",
     "test_length_mean",
+    "test_final_distance_mean",
     "critic_loss",
     "q",
     "policy_loss",
@@ -40,7 +41,8 @@ COLUMNS = (
     "steps_per_second",
 )
 """Columns of the log, in order. Train statistics cover the episodes that ended in the epoch;
-test statistics the epoch's deterministic test episodes. Losses and dual variables are means over
+test statistics the epoch's deterministic test episodes (``test_final_distance_mean``: the mean
+hand-goal distance, m, at the end of the test episodes of tasks that report one, else empty). Losses and dual variables are means over
 the epoch's gradient steps (empty before learning starts). ``time`` is wall seconds since the
 run started, summed over resumed sessions; ``steps_per_second`` is the epoch's env steps over
 its wall time (acting, env steps, updates and test episodes)."""

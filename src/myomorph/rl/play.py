@@ -92,8 +92,9 @@ def evaluate(
             (and imageio-ffmpeg) works; otherwise a warning says why not.
 
     Returns:
-        ``score`` (mean return), ``std``, ``returns``, ``lengths`` and ``video`` (path or
-        None).
+        ``score`` (mean return), ``std``, ``returns``, ``lengths``, ``final_distances`` (the
+        hand-goal distance, m, at each episode's end, for tasks that report one; else empty) and
+        ``video`` (path or None).
     """
     policy = load_policy(run_dir)
     if env is None:
@@ -105,12 +106,17 @@ def evaluate(
     instance = make_env(env, env_kwargs)
     try:
         seeds = int_seeds(seed, episodes, EVALUATION_STREAM)
-        returns, lengths = run_test_episodes(policy.agent, instance, seeds)
+        returns, lengths, distances = run_test_episodes(policy.agent, instance, seeds)
     finally:
         instance.close()
     video = record_video(policy, env, env_kwargs, video_dir, seed) if video_dir else None
     return dict(
-        score=float(np.mean(returns)), std=float(np.std(returns)), returns=returns, lengths=lengths, video=video
+        score=float(np.mean(returns)),
+        std=float(np.std(returns)),
+        returns=returns,
+        lengths=lengths,
+        final_distances=distances,
+        video=video,
     )
 
 

@@ -68,22 +68,28 @@ def _env_name(env: EnvSpec) -> str:
     return f"{module}.{name}"
 
 
-def run_test_episodes(agent: MPOAgent, env: gym.Env, seeds: list[int]) -> tuple[list, list]:
-    """Plays one deterministic episode per seed; returns (returns, lengths)."""
+def run_test_episodes(agent: MPOAgent, env: gym.Env, seeds: list[int]) -> tuple[list, list, list]:
+    """Plays one deterministic episode per seed; returns (returns, lengths, final distances).
+
+    The final distances are the last step's ``info["distance"]`` (the reaching tasks' hand-goal
+    distance, m), one per episode; the list is empty for tasks without one.
+    """
     rescale = ActionRescaler(env.action_space)
-    returns, lengths = [], []
+    returns, lengths, distances = [], [], []
     for seed in seeds:
         obs, _ = env.reset(seed=seed)
-        total, length, done = 0.0, 0, False
+        total, length, done, info = 0.0, 0, False, {}
         while not done and length < MAX_TEST_EPISODE_STEPS:
             action = agent.test_act(np.asarray(obs, np.float32)[None])[0]
-            obs, reward, terminated, truncated, _ = env.step(rescale(action))
+            obs, reward, terminated, truncated, info = env.step(rescale(action))
             total += float(reward)
             length += 1
             done = terminated or truncated
         returns.append(total)
         lengths.append(length)
-    return returns, lengths
+        if "distance" in info:
+            distances.append(float(info["distance"]))
+    return returns, lengths, distances
 
 
 def _stats(values: list[float]) -> dict[str, float | None]:
@@ -298,7 +304,7 @@ def _run(
                 obs = packet["obs"]
 
             test_seeds = int_seeds(seed, test_episodes, (TEST_ENVS, epoch))
-            test_returns, test_lengths = run_test_episodes(agent, test_env, test_seeds)
+            test_returns, test_lengths, test_distances = run_test_episodes(agent, test_env, test_seeds)
             counters["epoch"] = epoch + 1
             counters["episodes"] += len(returns)
             now = time.perf_counter()
@@ -316,6 +322,7 @@ def _run(
                 test_return_mean=test_stats["mean"],
                 test_return_std=test_stats["std"],
                 test_length_mean=float(np.mean(test_lengths)) if test_lengths else None,
+                test_final_distance_mean=float(np.mean(test_distances)) if test_distances else None,
                 updates=agent.updates,
                 steps_per_second=(agent.steps - epoch_start_steps) / max(now - epoch_start, 1e-9),
             )
@@ -327,7 +334,9 @@ def _run(
                 raise KeyError(f"unknown log columns: {sorted(unknown)}")
             last = row
             if run is not None:
-                run.log_metrics({col: row.get(col) for col in COLUMNS})
+                # A run resumed from a log written before a column was added keeps its header.
+                header = run.metrics_header or COLUMNS
+                run.log_metrics({col: row.get(col) for col in COLUMNS if col in header})
             if tb is not None:
                 for key, value in row.items():
                     if isinstance(value, (int, float)) and key not in ("step", "epoch"):
@@ -359,6 +368,7 @@ def _run(
     return dict(
         test_return_mean=last.get("test_return_mean"),
         test_return_std=last.get("test_return_std"),
+        test_final_distance_mean=last.get("test_final_distance_mean"),
         train_return_mean=last.get("train_return_mean"),
         steps=agent.steps,
         epochs=counters["epoch"],

@@ -130,6 +130,12 @@ class RunContext:
         """Rows of ``metrics.csv`` written so far (kept ones of earlier attempts included)."""
         return self._rows
 
+    @property
+    def metrics_header(self) -> list[str] | None:
+        """The columns of ``metrics.csv`` (fixed by its first row), or None before any row."""
+        self._sync()
+        return None if self._header is None else list(self._header)
+
     def _sync(self) -> None:
         """Make metrics.csv agree with the checkpoint this attempt resumes from (or none)."""
         if self._synced:
