@@ -31,7 +31,7 @@ def test_nominal_mpc_is_never_worse_than_its_plan(morphology):
     args = {"task": "ArmHillSmoothReach", "morphology": morphology}
     plan = _plan(morphology)
     warm = _open_loop_cost(args, args, plan, seed=3)
-    result = closed_loop(args, plan, t_pred=0.1, maxeval=6, seed=3)
+    result = closed_loop(args, plan, t_pred=0.1, maxeval_extra=0, seed=3)
     assert result.cost <= warm + 1e-9 * abs(warm)
     assert result.cost < warm  # and a poor plan is improved
     # each solve's predicted cost is non-increasing: the plan it keeps is the one it predicted
@@ -46,10 +46,21 @@ def test_loaded_mpc_beats_the_plan_run_open_loop(morphology):
     plant = {**args, "perturbations": [AddedMass("forearm", 2.0, (0.17, 0.0, 0.0))]}
     plan = _plan(morphology)
     open_loop = _open_loop_cost(args, plant, plan, seed=3)
-    result = closed_loop(args, plan, t_pred=0.1, maxeval=6, seed=3, plant_args=plant)
+    result = closed_loop(args, plan, t_pred=0.1, maxeval_extra=0, seed=3, plant_args=plant)
     assert result.cost < open_loop
 
 
 def test_tail_is_checked():
     with pytest.raises(ValueError, match="tail"):
         closed_loop({"task": "ArmHillSmoothReach", "morphology": "torque"}, _plan("torque"), tail="terminal")
+
+
+def test_the_budget_is_2n_plus_1_plus_extra_and_a_smaller_maxeval_is_refused():
+    args = {"task": "ArmHillSmoothReach", "morphology": "muscle"}
+    plan = _plan("muscle")[:10]  # 10 steps; one 0.1 s knot x 6 muscles per window: n = 6
+    result = closed_loop(args, plan, t_pred=0.1, maxeval_extra=2, seed=3)
+    assert 10 <= result.evaluations <= 10 * (2 * 6 + 1 + 2)
+    with pytest.raises(ValueError, match=r"maxeval 12 is below the 2n \+ 1 = 13 .*n = 1 knots x 6 commands"):
+        closed_loop(args, plan, t_pred=0.1, maxeval=12, seed=3)
+    with pytest.raises(ValueError, match="maxeval_extra"):
+        closed_loop(args, plan, maxeval_extra=-1)

@@ -43,7 +43,9 @@ def test_defaults_are_the_learners_former_defaults():
     assert OCConfig.defaults() == OLD_OC_DEFAULTS
     # tail = "plan" (issue 9: MPC closes the loop) changed what an MPC run computes, so its run
     # ids change on purpose: a greedy-window run directory is not resumed as a closed-loop one
-    assert MPCConfig.defaults() == {**OLD_OC_DEFAULTS, **OLD_MPC_EXTRA, "tail": "plan"}
+    # maxeval_extra = 20 (issue 11) writes the old default budget 2n + 1 + 20 as a field, so a
+    # sweep can ask for 2n + 1 + k whatever each cell's n; it is in the run ids from then on
+    assert MPCConfig.defaults() == {**OLD_OC_DEFAULTS, **OLD_MPC_EXTRA, "tail": "plan", "maxeval_extra": 20}
 
 
 def test_every_field_has_a_docstring():

@@ -223,7 +223,11 @@ class MPCConfig(OCConfig):
     knot: float = 0.1
     """Spacing (s) of the correction knots over the horizon (not ``c``: that is the warm start's)."""
     maxeval: int = 0
-    """BOBYQA evaluations per control step; 0 = 2n + 1 + 20 for n decision variables."""
+    """BOBYQA evaluations per control step, at least 2n + 1 for the n decision variables of a
+    window (BOBYQA's first model); 0 = 2n + 1 + ``maxeval_extra``."""
+    maxeval_extra: int = 20
+    """With ``maxeval = 0``: the evaluations per control step after BOBYQA's 2n + 1 model-building
+    ones (so one budget fits every morphology and horizon of a sweep)."""
     load_mass: float = 0.0
     """Mass (kg) of the unknown load on the plant; 0 = none."""
     load_body: str = "forearm"
@@ -247,7 +251,8 @@ class MPCConfig(OCConfig):
         name = type(self).__name__
         _check(name, self.t_pred > 0, f"t_pred must be positive, got {self.t_pred!r}")
         _check(name, self.knot > 0, f"knot must be positive, got {self.knot!r}")
-        _check(name, self.maxeval >= 0, f"maxeval must be >= 0 (0: 2n + 1 + 20), got {self.maxeval!r}")
+        _check(name, self.maxeval >= 0, f"maxeval must be >= 0 (0: 2n + 1 + maxeval_extra), got {self.maxeval!r}")
+        _check(name, self.maxeval_extra >= 0, f"maxeval_extra must be >= 0, got {self.maxeval_extra!r}")
         _check(name, self.load_mass >= 0, f"load_mass must be >= 0, got {self.load_mass!r}")
         _check(name, self.tail in ("plan", "none"), f"tail must be 'plan' or 'none', got {self.tail!r}")
         _check(name, all(math.isfinite(f) for f in self.hip_force), f"hip_force must be finite, got {self.hip_force!r}")

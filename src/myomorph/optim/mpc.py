@@ -10,8 +10,10 @@ actuator of a horizon but *corrections* to the current plan on coarse knots ever
 seconds (default 0.1 s, held; the warm start's open-loop knots are ``c`` apart), in normalised action units within [-1, 1]:
 u = clip(plan + delta(knot) * (high - low)). Starting from delta = 0, each solve begins at the
 warm-start plan shifted in time, and its result becomes the plan for the next steps. With
-t_pred = 0.3 s that is 3 knots per actuator (6 for the torque arm, 18 for six muscles); BOBYQA
-needs 2n + 1 evaluations to build its first model, so ``maxeval`` defaults to 2n + 1 + 20.
+t_pred = 0.3 s that is 3 knots per actuator (6 for the torque arm, 18 for six muscles). BOBYQA
+needs 2n + 1 evaluations to build its first quadratic model (with fewer it only probes single
+coordinates), so the budget per control step is 2n + 1 + ``maxeval_extra`` (default 20) for the
+window's n, or an absolute ``maxeval``, which must then be at least 2n + 1.
 
 The cost of a candidate is the task's episodic cost of the executed prefix (measured plant
 states) joined with the prediction, so path costs and terminal-style costs (the ball's largest
@@ -87,6 +89,7 @@ def _solve_window(
     low: np.ndarray,
     high: np.ndarray,
     maxeval: int | None,
+    maxeval_extra: int,
     divergence_penalty: float,
 ) -> tuple[np.ndarray, float, int]:
     """One receding-horizon solve: BOBYQA over corrections of the plan's first ``h`` steps on
@@ -99,6 +102,11 @@ def _solve_window(
     n_act = base.shape[1]
     n_knots = -(-h // per_knot)
     n = n_knots * n_act
+    if maxeval and maxeval < 2 * n + 1:
+        raise ValueError(
+            f"MPC: maxeval {maxeval} is below the 2n + 1 = {2 * n + 1} evaluations BOBYQA needs for its first "
+            f"model (n = {n_knots} knots x {n_act} commands); raise maxeval or set maxeval_extra instead"
+        )
     evaluations = 0
     best = {"value": np.inf, "delta": np.zeros(n)}
 
@@ -123,7 +131,7 @@ def _solve_window(
     opt.set_lower_bounds(-np.ones(n))
     opt.set_upper_bounds(np.ones(n))
     opt.set_initial_step(0.05)
-    opt.set_maxeval(maxeval or 2 * n + 1 + 20)
+    opt.set_maxeval(maxeval or 2 * n + 1 + maxeval_extra)
     opt.set_min_objective(objective)
     try:
         opt.optimize(np.zeros(n))
@@ -146,6 +154,7 @@ def closed_loop(
     divergence_penalty: float = MPCConfig.divergence_penalty,
     progress: Callable[[int, int], None] | None = None,
     tail: str = MPCConfig.tail,
+    maxeval_extra: int = MPCConfig.maxeval_extra,
 ) -> MPCResult:
     """Run MPC on a plant from its reset state (defaults: :class:`~myomorph.optim.config.MPCConfig`'s).
 
@@ -154,7 +163,8 @@ def closed_loop(
         plan: (steps, n_act) warm-start controls, one per control step (e.g. a CMA-ES solution).
         t_pred: prediction horizon (s).
         knot: spacing of the correction knots over the horizon (s).
-        maxeval: BOBYQA evaluations per control step (default 2n + 1 + 20).
+        maxeval: BOBYQA evaluations per control step, at least 2n + 1 for the window's n decision
+            variables (default: 2n + 1 + ``maxeval_extra``).
         plant_args: ``make_env`` arguments of the plant (default: the prediction model's).
         seed: reset seed (both start from the same state).
         cost: the episodic cost; default the task's ``episode_cost``.
@@ -163,9 +173,13 @@ def closed_loop(
         tail: ``"plan"`` (default): predict each candidate window followed by the rest of the
             plan to the episode's end and score the whole episode; ``"none"``: predict and
             score only up to the window's end (greedy). See the module docstring.
+        maxeval_extra: evaluations after BOBYQA's 2n + 1 model-building ones, when ``maxeval``
+            is not given.
     """
     if not t_pred > 0 or not knot > 0:
         raise ValueError(f"t_pred and knot must be positive, got {t_pred!r}, {knot!r}")
+    if maxeval_extra < 0:
+        raise ValueError(f"maxeval_extra must be >= 0, got {maxeval_extra!r}")
     if tail not in TAILS:
         raise ValueError(f"tail must be one of {TAILS}, got {tail!r}")
     model_env = make_env(**env_args)
@@ -203,6 +217,7 @@ def closed_loop(
             low,
             high,
             maxeval,
+            maxeval_extra,
             divergence_penalty,
         )
         evaluations += used

@@ -46,6 +46,7 @@ def run_mpc(config: dict, run) -> dict:
         t_pred=cfg.t_pred,
         knot=cfg.knot,
         maxeval=cfg.maxeval or None,
+        maxeval_extra=cfg.maxeval_extra,
         plant_args=plant,
         seed=cfg.reset_seed,
         cost=cost,
