@@ -17,7 +17,30 @@ numbers only (lower is better unless ``higher_is_better``):
 * ``below_zero``: in every group (A and each B) the metric is negative: reproduced if every CI
   lies below 0, not reproduced if some CI lies above 0, else inconclusive;
 * ``at_most_zero``: in every group every run's metric is <= 0 (up to 1e-9 relative): a property
-  that must hold run by run (e.g. MPC never worse than its plan), so one run above 0 refutes it.
+  that must hold run by run (e.g. MPC never worse than its plan), so one run above 0 refutes it;
+* ``some_better``: some runs of A are better than every run of B (a claim about the best runs,
+  not the typical one). k = the number of A runs better than B's best run; under the null that
+  the A and B scores are exchangeable (one distribution, runs labelled at random), the chance
+  that the k best of the pooled n_A + n_B runs are all A is C(n_A, k) / C(n_A + n_B, k)
+  (:func:`top_runs_p`). reproduced if that is < 0.05, not reproduced if the same holds with A and
+  B swapped (B's best runs beat every A run), else inconclusive. The test needs several runs: at
+  8 seeds each, 4 A runs must beat every B run (p = 0.038; 3 give 0.10), and with 3 or fewer
+  seeds per side no outcome reaches 0.05, so the verdict stays inconclusive.
+
+Each run gives one number, its *score* (``Claim.score``):
+
+* ``final`` (default): ``result.json[metric]`` if it is a number, else the last value of the
+  ``metrics.csv`` column;
+* ``late_best``: the best value (max, or min when lower is better) of the ``metrics.csv`` column
+  over the rows of the last ``late`` fraction of the run's steps (column ``step``; default the last
+  tenth): how high the run got late in training, not only where it stopped;
+* ``area``: ``result.json[metric]`` is a curve over ``result.json[over]`` (e.g. the relative
+  return over the force levels): its trapezoid area divided by the x range, i.e. the curve's mean
+  over the x interval (1 for a curve that stays at 1).
+
+A claim's B groups may come from another sweep directory (``b_sweep``, a pattern in which
+``{sweep}`` is A's sweep directory name), e.g. a sweep generated from A's (the matched torque
+sweep of Suppl. Fig. 12, :data:`myomorph.experiments.reproduce.FOLLOW_UPS`).
 
 A group with fewer than 2 runs is "inconclusive (n = 1)"; a spread over a single axis value is
 "inconclusive (budget: one <axis> value)". RL claims (``rl=True``) also need runs that learn the
@@ -36,8 +59,12 @@ import numpy as np
 
 from myomorph.report.load import load_sweep
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
+from myomorph.studies import hopping_fmax
 
-KINDS = ("less", "not_worse", "spread_less", "worst", "below_zero", "at_most_zero")
+KINDS = ("less", "not_worse", "spread_less", "worst", "below_zero", "at_most_zero", "some_better")
+SCORES = ("final", "late_best", "area")
+#: significance level of the ``some_better`` test (one-sided)
+TOP_RUNS_ALPHA = 0.05
 
 
 @dataclass(frozen=True)
@@ -55,12 +82,24 @@ class Claim:
     higher_is_better: bool = False
     rl: bool = False
     solved_distance: float = 0.02
+    score: str = "final"
+    late: float = 0.1
+    over: str | None = None
+    b_sweep: str | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"claim {self.claim!r}: unknown kind {self.kind!r} (choose from {KINDS})")
         if self.kind == "spread_less" and not self.across:
             raise ValueError(f"claim {self.claim!r}: kind 'spread_less' needs 'across'")
+        if self.score not in SCORES:
+            raise ValueError(f"claim {self.claim!r}: unknown score {self.score!r} (choose from {SCORES})")
+        if self.score == "area" and not self.over:
+            raise ValueError(f"claim {self.claim!r}: score 'area' needs 'over' (the result key of the x values)")
+        if not 0.0 < self.late <= 1.0:
+            raise ValueError(f"claim {self.claim!r}: late must be in (0, 1], got {self.late!r}")
+        if self.b_sweep is not None and "{sweep}" not in self.b_sweep:
+            raise ValueError(f"claim {self.claim!r}: b_sweep must contain '{{sweep}}', got {self.b_sweep!r}")
 
 
 M, T = {"morphology": "muscle"}, {"morphology": "torque"}
@@ -235,9 +274,14 @@ ARM_CLAIMS: tuple[Claim, ...] = (
 HOP, SQUAT, JUMP = {"task": "BipedHop"}, {"task": "FullBodySquat"}, {"task": "FullBodyJump"}
 
 #: The Biped's hopping claims (issue 10). Hopping has no hand-goal distance, so "solved" is not
-#: checked: read them with the number of env steps the runs got. The F_max-consistency claim
-#: compares the muscle sweep with a torque sweep generated from it (python -m
-#: myomorph.studies.hopping_fmax), which is not a shipped spec, so it is not a row here yet.
+#: checked (no ``rl=True``): read them with the learning curves and the number of env steps the
+#: runs got. Rows: data efficiency (final test return, IQM CIs); the best late torque runs against
+#: every muscle run (``some_better`` on each run's best test return over the last tenth of
+#: training); robustness to random forces (the mean relative return over the sigma grid,
+#: ``forces.npz``'s curve as result.json's ``forces_relative``); and consistency across F_max (per
+#: seed, the std of the final test return across the muscle sweep's F_max against the std across
+#: the matched tau_max of the torque sweep generated from it: python -m
+#: myomorph.studies.hopping_fmax, run by ``myomorph reproduce`` after the muscle sweep).
 BIPED_CLAIMS: tuple[Claim, ...] = (
     Claim(
         "Hopping (RL): the muscle Biped learns to hop with fewer steps (higher final test return)",
@@ -247,6 +291,40 @@ BIPED_CLAIMS: tuple[Claim, ...] = (
         (T,),
         metric="test_return_mean",
         higher_is_better=True,
+    ),
+    Claim(
+        "Hopping (RL): some late torque runs reach a higher return than every muscle run (best test "
+        "return over the last tenth of training)",
+        "fig3_rl_hopping",
+        "some_better",
+        T,
+        (M,),
+        metric="test_return_mean",
+        higher_is_better=True,
+        score="late_best",
+    ),
+    Claim(
+        "Random forces (RL, Fig. 10): the muscle Biped is more robust (higher mean return relative to "
+        "the unperturbed one over the sigma grid)",
+        "fig10_hopping_forces",
+        "less",
+        M,
+        (T,),
+        metric="forces_relative",
+        higher_is_better=True,
+        score="area",
+        over="forces_sigmas",
+    ),
+    Claim(
+        "F_max (RL, Suppl. Fig. 12): the muscle Biped's final return varies less across F_max than the "
+        "torque Biped's across the matched tau_max",
+        "fig12_hopping_fmax",
+        "spread_less",
+        {},
+        ({},),
+        metric="test_return_mean",
+        across="env_kwargs",
+        b_sweep=hopping_fmax.torque_sweep_name("{sweep}"),
     ),
 )
 
@@ -339,6 +417,59 @@ def _label(filt: dict) -> str:
     return ", ".join(f"{v}" for v in filt.values()) or "all"
 
 
+def run_score(run, claim: Claim) -> float | None:
+    """One run's number for ``claim`` (its ``score``, module docstring); None when the run has
+    none (the metric is missing or not finite)."""
+    if claim.score == "final":
+        return run.final(claim.metric)
+    if claim.score == "late_best":
+        values = run.column(claim.metric)
+        if values is None:
+            return None
+        steps = run.column("step")
+        if steps is None or len(steps) != len(values):
+            steps = np.arange(1, len(values) + 1, dtype=float)  # no step column: rows
+        ok = np.isfinite(values) & np.isfinite(steps)
+        if not ok.any():
+            return None
+        values, steps = values[ok], steps[ok]
+        late = values[steps >= (1.0 - claim.late) * steps.max()]
+        return float(late.max() if claim.higher_is_better else late.min())
+    if claim.score == "area":
+        result = run.result or {}
+        y, x = result.get(claim.metric), result.get(claim.over)
+        if not isinstance(y, list) or not isinstance(x, list) or len(x) != len(y) or len(x) < 2:
+            return None
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        order = np.argsort(x)
+        x, y = x[order], y[order]
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))) or x[-1] <= x[0]:
+            return None
+        return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)) / (x[-1] - x[0]))
+    raise ValueError(f"unknown score {claim.score!r} (choose from {SCORES})")
+
+
+def top_runs(a: np.ndarray, b: np.ndarray, higher_is_better: bool = False) -> tuple[int, float]:
+    """k, the number of ``a`` scores better than every ``b`` score, and p = C(n_a, k) / C(n_a +
+    n_b, k): the chance that the k best of the pooled scores are all a's when the labels are
+    exchangeable (p = 1 for k = 0)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not len(a) or not len(b):
+        return 0, 1.0
+    k = int(np.sum(a > b.max())) if higher_is_better else int(np.sum(a < b.min()))
+    return k, top_runs_p(len(a), len(b), k)
+
+
+def top_runs_p(n_a: int, n_b: int, k: int) -> float:
+    """C(n_a, k) / C(n_a + n_b, k): under exchangeable labels, the chance that the k best of n_a +
+    n_b runs are all from the group of n_a (:func:`top_runs`)."""
+    from math import comb
+
+    if not 0 <= k <= n_a:
+        raise ValueError(f"top_runs_p: k must be in [0, n_a = {n_a}], got {k}")
+    return comb(n_a, k) / comb(n_a + n_b, k)
+
+
 def group_stats(label: str, strata: list[np.ndarray]) -> Group:
     """IQM, its 95 % stratified bootstrap CI, mean and std of the pooled strata."""
     strata = [np.asarray(s, dtype=float) for s in strata if len(s)]
@@ -367,6 +498,15 @@ def verdict(kind: str, a: Group, others: list[Group], higher_is_better: bool = F
         return "reproduced" if ok else "not reproduced"
     if min([a.n] + [o.n for o in others]) < 2:
         return f"inconclusive (n = {min([a.n] + [o.n for o in others])})"
+    if kind == "some_better":
+        b = others[0]
+        _k, p_a = top_runs(a.scores, b.scores, higher_is_better)
+        _k, p_b = top_runs(b.scores, a.scores, higher_is_better)
+        if p_a < TOP_RUNS_ALPHA:
+            return "reproduced"
+        if p_b < TOP_RUNS_ALPHA:
+            return "not reproduced"
+        return "inconclusive (best runs could be chance)"
     if kind == "below_zero":
         groups = [a, *others]
         if all(g.ci[1] < 0 for g in groups):
@@ -403,44 +543,61 @@ def _strata_key(cell: dict, fixed: set[str]) -> str:
 
 
 def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
-    """Check one claim against the finished runs of its sweep directory."""
+    """Check one claim against the finished runs of its sweep directory (and, for a claim with
+    ``b_sweep``, of the B groups' sweep directory next to it)."""
     sweep_dir = Path(sweep_dir)
-    if not (sweep_dir / "sweep.json").exists():
-        return ClaimResult(claim, budget, [], "not run", f"no sweep {sweep_dir.name}")
-    sweep = load_sweep(sweep_dir)
-    runs = [r for r in sweep.runs if r.status == "done" and _matches(r.cell, claim.where)]
+    dirs = [sweep_dir]
+    if claim.b_sweep:
+        dirs.append(sweep_dir.parent / claim.b_sweep.format(sweep=sweep_dir.name))
+    for d in dirs:
+        if not (d / "sweep.json").exists():
+            return ClaimResult(claim, budget, [], "not run", f"no sweep {d.name}")
+    loaded = [[r for r in load_sweep(d).runs if r.status == "done" and _matches(r.cell, claim.where)] for d in dirs]
     filters = [claim.a, *claim.b]
+    sources = [(claim.a, loaded[0], dirs[0].name)] + [(f, loaded[-1], dirs[-1].name) for f in claim.b]
     fixed = set(claim.where) | {k for f in filters for k in f} | ({claim.across} if claim.across else set())
     groups = []
-    for filt in filters:
+    for filt, runs, sweep_name in sources:
         members = [r for r in runs if _matches(r.cell, filt)]
+        label = _label(filt) if filt or not claim.b_sweep else sweep_name
         if claim.kind == "spread_less":
             values = sorted({repr(r.cell.get(claim.across)) for r in members})
             by_seed: dict[tuple, list[float]] = {}
             for r in members:
-                v = r.final(claim.metric)
+                v = run_score(r, claim)
                 if v is not None:
                     by_seed.setdefault((r.seed, _strata_key(r.cell, fixed)), []).append(v)
             if len(values) < 2:
                 return ClaimResult(
-                    claim, budget, [], f"inconclusive (budget: one {claim.across} value)", f"{len(members)} runs"
+                    claim,
+                    budget,
+                    [],
+                    f"inconclusive (budget: one {claim.across} value)",
+                    f"{len(members)} runs in {sweep_name}",
                 )
             strata: dict[str, list[float]] = {}
             for (_seed, key), vals in by_seed.items():
                 if len(vals) == len(values):
                     strata.setdefault(key, []).append(float(np.std(vals)))
-            groups.append(
-                group_stats(f"{_label(filt)} (std across {claim.across})", [np.array(v) for v in strata.values()])
-            )
+            groups.append(group_stats(f"{label} (std across {claim.across})", [np.array(v) for v in strata.values()]))
         else:
             strata = {}
             for r in members:
-                v = r.final(claim.metric)
+                v = run_score(r, claim)
                 if v is not None:
                     strata.setdefault(_strata_key(r.cell, fixed), []).append(v)
-            groups.append(group_stats(_label(filt), [np.array(v) for v in strata.values()]))
+            groups.append(group_stats(label, [np.array(v) for v in strata.values()]))
     note = ""
+    if claim.kind == "some_better" and all(g.n for g in groups):
+        a, b = groups[0], groups[1]
+        k, p = top_runs(a.scores, b.scores, claim.higher_is_better)
+        best = max if claim.higher_is_better else min
+        note = (
+            f"best {a.label} {_num(best(a.scores))} vs best {b.label} {_num(best(b.scores))}; "
+            f"{k} of {a.n} {a.label} runs beat every {b.label} run, p = {p:.3g} under exchangeable labels"
+        )
     if claim.rl:
+        runs = [r for rs in loaded for r in rs]
         solved, updates = _rl_progress(runs, filters, claim.solved_distance)
         note = "updates per run: " + (", ".join(str(u) for u in updates) or "none")
         if not solved:
@@ -469,6 +626,15 @@ def _rl_progress(runs, filters, solved_distance: float) -> tuple[bool, list[int]
     return solved_groups == len(filters), updates
 
 
+def _metric_text(claim: Claim) -> str:
+    """The metric as the table names it: the score applied to the metric (module docstring)."""
+    if claim.score == "late_best":
+        return f"best {claim.metric} over the last {claim.late:.0%} of the steps"
+    if claim.score == "area":
+        return f"mean of {claim.metric} over {claim.over} (area / range)"
+    return claim.metric
+
+
 def claims_table(results: list[ClaimResult], link: Any = None) -> list[str]:
     """Markdown rows: claim | study (budget) | statistic | verdict. ``link(spec)`` gives a
     relative path to the study's report page (or None)."""
@@ -483,7 +649,7 @@ def claims_table(results: list[ClaimResult], link: Any = None) -> list[str]:
         stat = "; ".join(g.text() for g in r.groups) or "—"
         if r.note:
             stat += f" ({r.note})"
-        metric = r.claim.metric + (
+        metric = _metric_text(r.claim) + (
             ", higher is better" if r.claim.higher_is_better and r.claim.kind != "spread_less" else ", lower is better"
         )
         lines.append(f"| {r.claim.claim} | {study} | {metric}: {stat} | {r.verdict} |")
@@ -499,8 +665,12 @@ __all__ = [
     "ClaimResult",
     "Group",
     "KINDS",
+    "SCORES",
     "claims_table",
     "evaluate",
     "group_stats",
+    "run_score",
+    "top_runs",
+    "top_runs_p",
     "verdict",
 ]

@@ -5,15 +5,27 @@
 (``OUT/<sweep>/report/report.md`` and its figures) and one page, ``OUT/reproduce-<budget>.md``,
 linking every sweep's report and figures, with the claims table of
 :mod:`myomorph.experiments.claims` (verdicts computed from the runs' statistics).
+
+Some studies have a second stage generated from the first one's results (:data:`FOLLOW_UPS`):
+once such a study's sweep has finished, ``reproduce`` writes the generated spec and runs it into
+the same output root (e.g. Suppl. Fig. 12: the torque Biped's sweep over the tau_max that the
+muscle policies of ``fig12_hopping_fmax`` used, :mod:`myomorph.studies.hopping_fmax`). The
+generated spec is run as written (it holds the first stage's resolved budget), so its sweep is
+``OUT/<generated name>``, e.g. ``fig12_hopping_fmax-quick_torque``.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 from myomorph.report import report
+from myomorph.studies import hopping_fmax
+
+from myomorph.report.load import load_sweep
 
 from .claims import CLAIMS, Claim, claims_table, evaluate
 from .runner import run_spec
@@ -21,6 +33,59 @@ from .spec import available_specs, check_budget, load_spec
 
 #: Shipped specs that are not studies of the paper.
 NOT_STUDIES = ("toy",)
+
+
+@dataclass(frozen=True)
+class FollowUp:
+    """A sweep generated from a finished study's sweep (not a shipped spec).
+
+    Attributes:
+        spec: the shipped study it follows.
+        write: ``write(sweep_dir) -> path``: writes the generated spec from the finished sweep
+            ``sweep_dir`` and returns the spec file's path.
+        sweep: the generated sweep's directory name, ``{sweep}`` standing for the study's
+            (the pattern a claim's ``b_sweep`` uses).
+    """
+
+    spec: str
+    write: Callable[[Path], Path]
+    sweep: str
+
+
+#: The generated second stages (module docstring).
+FOLLOW_UPS: tuple[FollowUp, ...] = (
+    FollowUp("fig12_hopping_fmax", hopping_fmax.write_torque_spec, hopping_fmax.torque_sweep_name("{sweep}")),
+)
+
+
+def run_follow_ups(
+    name: str,
+    sweep_dir: Path,
+    out: Path,
+    *,
+    backend: str = "process",
+    workers: int | None = None,
+    address: str | None = None,
+    log=None,
+) -> dict[str, str]:
+    """Generate and run the :data:`FOLLOW_UPS` of study ``name`` whose sweep ``sweep_dir`` has
+    finished (every run done); returns generated sweep name -> its status line. A sweep with
+    unfinished runs generates nothing (its peak torques would be partial): that is logged."""
+    log = log or (lambda msg: None)
+    status = {}
+    for follow in (f for f in FOLLOW_UPS if f.spec == name):
+        target = follow.sweep.format(sweep=sweep_dir.name)
+        sweep = load_sweep(sweep_dir)
+        unfinished = [r.run_id for r in sweep.runs if r.status != "done"]
+        if unfinished:
+            log(f"{target}: not generated, {len(unfinished)} runs of {sweep_dir.name} are not done")
+            status[target] = f"not generated ({len(unfinished)} runs of {sweep_dir.name} not done)"
+            continue
+        path = follow.write(sweep_dir)
+        log(f"{target}: generated {path}")
+        result = run_spec(path, out, budget="paper", backend=backend, workers=workers, address=address, log=log)
+        status[target] = str(result)
+    return status
 
 
 def study_specs() -> list[str]:
@@ -65,13 +130,29 @@ def reproduce(
         if run:
             result = run_spec(spec, out, budget=budget, backend=backend, workers=workers, address=address, log=log)
             status[name] = str(result)
+            status.update(
+                run_follow_ups(
+                    name,
+                    out / spec.sweep_name(budget=budget),
+                    out,
+                    backend=backend,
+                    workers=workers,
+                    address=address,
+                    log=log,
+                )
+            )
     pages: dict[str, Path] = {}
+    sweeps: dict[str, Path] = {}  # page name -> sweep directory: the studies, then their follow-ups
     for name in sorted(set(names) | {c.spec for c in claims}):
-        sweep_dir = out / load_spec(name).sweep_name(budget=budget)
+        sweeps[name] = out / load_spec(name).sweep_name(budget=budget)
+    generated = {follow.sweep.format(sweep=sweeps[follow.spec].name) for follow in FOLLOW_UPS if follow.spec in sweeps}
+    sweeps.update({g: out / g for g in sorted(generated)})
+    for name, sweep_dir in sweeps.items():
         if (sweep_dir / "sweep.json").exists():
             try:
                 pages[name] = report(sweep_dir)
-                if load_spec(name).learner == "mpc" and any(sweep_dir.glob("*/mpc_trajectory.npz")):
+                mpc = name not in generated and load_spec(name).learner == "mpc"
+                if mpc and any(sweep_dir.glob("*/mpc_trajectory.npz")):
                     from myomorph.report.mpc import plot_sweep
 
                     plot_sweep(sweep_dir)  # report/mpc_cost_over_time.png (Fig. 7 style)
@@ -86,7 +167,8 @@ def reproduce(
         f"Generated by `myomorph reproduce --budget {budget}` on "
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. Verdicts are computed from the "
         "statistics (myomorph.experiments.claims): reproduced / not reproduced / inconclusive "
-        "when the 95 % CIs overlap; RL rows whose runs never solve the task say "
+        "when the 95 % CIs overlap (some_better rows: when the best runs could be chance, an "
+        "exact rank test); RL rows whose runs never solve the task say "
         '"inconclusive (budget)".',
         "",
         "## Claims",
@@ -103,8 +185,14 @@ def reproduce(
     missing = sorted(set(names) - set(pages))
     if missing:
         lines += ["", "Not reported (no finished sweep): " + ", ".join(missing)]
+    pending = sorted(g for g in generated if g not in pages)
+    if pending:
+        lines += [
+            "",
+            "Generated sweeps not run yet: " + "; ".join(f"{g}: {status.get(g, 'no sweep')}" for g in pending),
+        ]
     page.write_text("\n".join(lines) + "\n")
     return page
 
 
-__all__ = ["NOT_STUDIES", "reproduce", "study_specs"]
+__all__ = ["FOLLOW_UPS", "FollowUp", "NOT_STUDIES", "reproduce", "run_follow_ups", "study_specs"]
