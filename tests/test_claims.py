@@ -1,12 +1,29 @@
 """The claims ledger: our IQM and stratified bootstrap against rliable's, verdicts, reproduce."""
 
+import dataclasses
+import itertools
 import json
+import math
 
 import numpy as np
 import pytest
 
-from myomorph.experiments.claims import CLAIMS, Claim, Group, claims_table, evaluate, group_stats, verdict
-from myomorph.experiments.spec import parse_spec
+from myomorph.experiments import reproduce as reproduce_mod
+from myomorph.experiments.claims import (
+    BIPED_CLAIMS,
+    CLAIMS,
+    Claim,
+    Group,
+    claims_table,
+    evaluate,
+    group_stats,
+    run_score,
+    top_runs,
+    top_runs_p,
+    verdict,
+)
+from myomorph.experiments.spec import load_spec, parse_spec
+from myomorph.report.load import load_sweep
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
 
 
@@ -57,6 +74,14 @@ def test_verdicts_follow_the_intervals():
 def test_claims_are_well_formed():
     with pytest.raises(ValueError, match="kind"):
         Claim("x", "fig3_oc", "bigger", {}, ({},))
+    with pytest.raises(ValueError, match="score"):
+        Claim("x", "fig3_oc", "less", {}, ({},), score="median")
+    with pytest.raises(ValueError, match="over"):
+        Claim("x", "fig3_oc", "less", {}, ({},), score="area")
+    with pytest.raises(ValueError, match="b_sweep"):
+        Claim("x", "fig3_oc", "less", {}, ({},), b_sweep="torque")
+    with pytest.raises(ValueError, match="late"):
+        Claim("x", "fig3_oc", "less", {}, ({},), late=0.0)
     from myomorph.experiments.spec import available_specs, load_spec
 
     for c in CLAIMS:
@@ -67,8 +92,10 @@ def test_claims_are_well_formed():
         assert c.across is None or c.across in axes
 
 
-def _fake_sweep(root, name, runs):
-    """A sweep directory with finished runs: (cell, seed, result) each."""
+def _fake_sweep(root, name, runs, metrics=None, config=None):
+    """A sweep directory with finished runs: (cell, seed, result) each; ``metrics[i]`` (a dict of
+    equal-length columns) becomes run i's metrics.csv, ``config(cell)`` its config (default the
+    cell)."""
     sweep = root / name
     sweep.mkdir(parents=True)
     entries = []
@@ -76,10 +103,25 @@ def _fake_sweep(root, name, runs):
         rid = f"r{i}"
         (sweep / rid).mkdir()
         (sweep / rid / "config.json").write_text(
-            json.dumps({"run_id": rid, "cell": cell, "seed": seed, "config": cell, "learner": "x", "spec": name})
+            json.dumps(
+                {
+                    "run_id": rid,
+                    "cell": cell,
+                    "seed": seed,
+                    "config": config(cell) if config else cell,
+                    "learner": "x",
+                    "spec": name,
+                }
+            )
         )
-        (sweep / rid / "result.json").write_text(json.dumps(result))
-        entries.append({"run_id": rid, "cell": cell, "seed": seed, "status": "done", "error": None})
+        if metrics is not None:
+            cols = metrics[i]
+            rows = [",".join(cols)] + [",".join(repr(float(v)) for v in row) for row in zip(*cols.values())]
+            (sweep / rid / "metrics.csv").write_text("\n".join(rows) + "\n")
+        if result is not None:
+            (sweep / rid / "result.json").write_text(json.dumps(result))
+        status = "done" if result is not None else "pending"
+        entries.append({"run_id": rid, "cell": cell, "seed": seed, "status": status, "error": None})
     (sweep / "sweep.json").write_text(
         json.dumps(
             {"name": name, "spec": name, "learner": "x", "axes": list(runs[0][0]), "runs": entries, "report": {}}
@@ -149,3 +191,186 @@ seeds = [1, 2, 3, 4]
 def test_group_text_names_the_numbers():
     g = _g([1.0, 2.0, 3.0, 4.0])
     assert isinstance(g, Group) and "n = 4" in g.text() and "IQM 2.5" in g.text()
+
+
+# --- the hopping rows (issue 10) ---------------------------------------------------------------
+
+BIPED = {c.spec: c for c in BIPED_CLAIMS if c.kind != "less" or c.score != "final"}  # the three new rows
+
+
+def test_top_runs_p_is_the_exchangeable_chance_of_the_top_k(tmp_path):
+    # by hand: C(8, 4) / C(16, 4) = 70 / 1820; C(8, 3) / C(16, 3) = 56 / 560; 1 of 1 vs 1: 1 / 2
+    assert top_runs_p(8, 8, 4) == pytest.approx(70 / 1820, rel=1e-12)
+    assert top_runs_p(8, 8, 3) == pytest.approx(0.1, rel=1e-12)
+    assert top_runs_p(1, 1, 1) == 0.5 and top_runs_p(5, 3, 0) == 1.0
+    # a second implementation: every labelling of 4 A and 5 B runs among 9 ranked places
+    for k in range(5):
+        hits = sum(all(i in a for i in range(k)) for a in itertools.combinations(range(9), 4))
+        assert top_runs_p(4, 5, k) == pytest.approx(hits / math.comb(9, 4), rel=1e-12)
+    with pytest.raises(ValueError, match="k must be"):
+        top_runs_p(2, 2, 3)
+    assert top_runs([5.0, 1.0, 4.0], [3.0, 2.0], higher_is_better=True) == (2, pytest.approx(3 / 10))
+    assert top_runs([5.0, 1.0, 4.0], [3.0, 2.0])[0] == 1  # lower is better: only 1.0 beats 2.0
+
+
+def test_some_better_verdicts():
+    muscle = _g([10.0, 11, 12, 13, 14, 15, 16, 17])
+    four_above = _g([1.0, 2, 3, 4, 20, 21, 22, 23])  # 4 of 8 above every muscle run: p = 0.038
+    three_above = _g([1.0, 2, 3, 4, 5, 21, 22, 23])  # p = 0.10
+    assert verdict("some_better", four_above, [muscle], higher_is_better=True) == "reproduced"
+    assert verdict("some_better", three_above, [muscle], higher_is_better=True).startswith("inconclusive")
+    # the other way round: muscle's 4 best beat every torque run
+    low = _g([1.0, 2, 3, 4, 5, 6, 7, 8])
+    assert verdict("some_better", low, [_g([0.0, 0, 0, 0, 9, 10, 11, 12])], True) == "not reproduced"
+    assert verdict("some_better", _g([100.0]), [_g([1.0])], True) == "inconclusive (n = 1)"
+    # 3 seeds each can never be significant, even when every A run beats every B run
+    assert verdict("some_better", _g([7.0, 8, 9]), [_g([1.0, 2, 3])], True).startswith("inconclusive")
+
+
+def _curve(best_late, final, steps=10):
+    """A test-return column over ``steps`` epochs of 1000 steps: rising, ``best_late`` at the
+    second-to-last epoch (inside the last tenth: steps >= 9000), ``final`` at the end."""
+    values = list(np.linspace(0.0, 5.0, steps - 2)) + [best_late, final]
+    return {"step": [1000.0 * (i + 1) for i in range(steps)], "test_return_mean": values}
+
+
+def test_late_best_claim_on_a_sweep(tmp_path):
+    claim = BIPED["fig3_rl_hopping"]
+    assert claim.kind == "some_better" and claim.score == "late_best"
+    late = {"torque": [30.0, 31.0, 32.0, 33.0, 1.0, 2.0], "muscle": [10.0, 11.0, 12.0, 13.0, 14.0, 15.0]}
+    runs, metrics = [], []
+    for morph, bests in late.items():
+        for seed, best in enumerate(bests, start=1):
+            # the torque runs fall back at the very end: only their late best beats the muscle runs
+            final = best - 25.0 if morph == "torque" else best
+            runs.append(({"morphology": morph}, seed, {"test_return_mean": final}))
+            metrics.append(_curve(best, final))
+    sweep = _fake_sweep(tmp_path, "fig3_rl_hopping-quick", runs, metrics)
+    res = evaluate(claim, sweep, "quick")
+    torque, muscle = res.groups
+    assert sorted(torque.scores) == sorted(late["torque"]) and sorted(muscle.scores) == sorted(late["muscle"])
+    # 4 of 6 torque runs above the best muscle run (15): C(6, 4) / C(12, 4) = 15 / 495
+    assert "4 of 6 torque runs" in res.note and f"p = {15 / 495:.3g}" in res.note
+    assert res.verdict == "reproduced"
+    # scored by the final value instead, every muscle run beats the best torque run (8):
+    # C(6, 6) / C(12, 6) = 1 / 924, the claim's reverse
+    final = dataclasses.replace(claim, score="final")
+    assert evaluate(final, sweep, "quick").verdict == "not reproduced"
+    # the window: run 0's column is 0 ... 5 over 8 epochs, then 30 and 5 (steps 9000, 10000)
+    run0 = load_sweep(sweep).runs[0]
+    assert run_score(run0, claim) == 30.0
+    assert run_score(run0, dataclasses.replace(claim, higher_is_better=False)) == 5.0  # min over the last tenth
+    assert run_score(run0, dataclasses.replace(claim, higher_is_better=False, late=1.0)) == 0.0  # over all rows
+
+
+def _forces_sweep(root, relative):
+    """fig10-style runs: morphology -> list of relative-return curves over sigmas 0, 100, 400."""
+    runs = []
+    for morph, curves in relative.items():
+        for seed, curve in enumerate(curves, start=1):
+            result = {"test_return_mean": 100.0, "forces_relative": curve, "forces_sigmas": [0.0, 100.0, 400.0]}
+            runs.append(({"morphology": morph}, seed, result))
+    return _fake_sweep(root, "fig10_hopping_forces-quick", runs)
+
+
+def test_forces_claim_scores_the_mean_relative_return(tmp_path):
+    claim = BIPED["fig10_hopping_forces"]
+    # by hand: trapezoid over sigma 0-100-400 / 400 = (0.5 (1 + 0.9) 100 + 0.5 (0.9 + 0.5) 300) / 400
+    area = (95.0 + 210.0) / 400.0
+    muscle = [[1.0, 0.99, 0.95 - 0.01 * i] for i in range(4)]
+    torque = [[1.0, 0.9, 0.5 + 0.01 * i] for i in range(4)]
+    res = evaluate(claim, _forces_sweep(tmp_path / "a", {"muscle": muscle, "torque": torque}), "quick")
+    assert res.groups[1].scores[0] == pytest.approx(area, rel=1e-12)
+    assert res.verdict == "reproduced"
+    res = evaluate(claim, _forces_sweep(tmp_path / "b", {"muscle": torque, "torque": muscle}), "quick")
+    assert res.verdict == "not reproduced"
+    mixed = {"muscle": [muscle[0], torque[0], muscle[1]], "torque": [torque[1], muscle[2], torque[2]]}
+    assert evaluate(claim, _forces_sweep(tmp_path / "c", mixed), "quick").verdict == "inconclusive (CIs overlap)"
+    one = {"muscle": muscle[:1], "torque": torque[:1]}
+    assert evaluate(claim, _forces_sweep(tmp_path / "d", one), "quick").verdict == "inconclusive (n = 1)"
+    assert "forces_sigmas" in claims_table([res])[-1]
+
+
+def _fmax_sweeps(root, muscle, torque):
+    """The muscle sweep over F_max and the generated torque sweep over tau_max next to it:
+    ``muscle[seed] = [final return at each F_max]``, the same for torque."""
+
+    def cells(axis, values, finals):
+        return [
+            ({"env_kwargs": {"morphology_kwargs": {axis: v}}}, seed, {"test_return_mean": r})
+            for seed, returns in finals.items()
+            for v, r in zip(values, returns)
+        ]
+
+    m = _fake_sweep(root, "fig12_hopping_fmax-quick", cells("f_max", [2000.0, 5000.0], muscle))
+    if torque is not None:
+        _fake_sweep(root, "fig12_hopping_fmax-quick_torque", cells("tau_max", [[50.0] * 7, [90.0] * 7], torque))
+    return m
+
+
+def test_fmax_claim_compares_the_muscle_sweep_with_the_generated_torque_sweep(tmp_path):
+    claim = BIPED["fig12_hopping_fmax"]
+    steady = {s: [100.0 + s, 104.0 + s] for s in (1, 2, 3)}  # std across F_max: 2
+    varied = {s: [50.0, 90.0 + s] for s in (1, 2, 3)}  # std across tau_max: 20 + s / 2
+    res = evaluate(claim, _fmax_sweeps(tmp_path / "a", steady, varied), "quick")
+    muscle, torque = res.groups
+    assert muscle.label.startswith("fig12_hopping_fmax-quick ") and torque.label.startswith(
+        "fig12_hopping_fmax-quick_torque"
+    )
+    assert muscle.scores == pytest.approx([2.0] * 3) and sorted(torque.scores) == pytest.approx([20.5, 21.0, 21.5])
+    assert res.verdict == "reproduced"
+    assert evaluate(claim, _fmax_sweeps(tmp_path / "b", varied, steady), "quick").verdict == "not reproduced"
+    one = evaluate(claim, _fmax_sweeps(tmp_path / "c", {1: steady[1]}, {1: varied[1]}), "quick")
+    assert one.verdict == "inconclusive (n = 1)"
+    missing = evaluate(claim, _fmax_sweeps(tmp_path / "d", steady, None), "quick")
+    assert missing.verdict == "not run" and "fig12_hopping_fmax-quick_torque" in missing.note
+
+
+JOINTS = ("lumbar", "hip_r", "knee_r", "ankle_r", "hip_l", "knee_l", "ankle_l")
+
+
+def _muscle_fmax_sweep(root, done=True):
+    """A finished (or not) quick fig12 muscle sweep with peak_torques.json in every finished run."""
+
+    def config(cell):
+        return {"task": "BipedHop", "morphology": "muscle", "steps": 6000, "peak_episodes": 2, **cell}
+
+    runs = [
+        (
+            {"env_kwargs": {"morphology_kwargs": {"f_max": f}}},
+            1,
+            {"test_return_mean": 50.0} if done or f < 3000 else None,
+        )
+        for f in (2000.0, 5000.0)
+    ]
+    sweep = _fake_sweep(root, "fig12_hopping_fmax-quick", runs, config=config)
+    for i, f in enumerate((2000.0, 5000.0)):
+        if runs[i][2] is not None:
+            peaks = dict(zip(JOINTS, [f / 100.0 * (j + 1) for j in range(7)]))
+            (sweep / f"r{i}" / "peak_torques.json").write_text(json.dumps({"peak_torques": peaks}))
+    return sweep
+
+
+def test_reproduce_generates_and_runs_the_fmax_torque_sweep(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(reproduce_mod, "run_spec", lambda spec, out, **kw: calls.append((spec, out, kw)) or "ran")
+    sweep = _muscle_fmax_sweep(tmp_path)
+    status = reproduce_mod.run_follow_ups("fig12_hopping_fmax", sweep, tmp_path)
+    assert status == {"fig12_hopping_fmax-quick_torque": "ran"}
+    ((path, out, kw),) = calls
+    spec = load_spec(path)
+    assert out == tmp_path and kw["budget"] == "paper"  # run as written: the muscle sweep's own budget
+    assert spec.sweep_name(budget="paper") == "fig12_hopping_fmax-quick_torque"
+    # the claim reads the sweep the follow-up writes
+    claim = BIPED["fig12_hopping_fmax"]
+    (follow,) = [f for f in reproduce_mod.FOLLOW_UPS if f.spec == claim.spec]
+    assert claim.b_sweep == follow.sweep
+    # tau_max of the 5000 N cell: the peaks written above (legs share the larger: equal here x j)
+    taus = sorted(r.config["env_kwargs"]["morphology_kwargs"]["tau_max"][0] for r in spec.expand())
+    assert taus == [20.0, 50.0] and all(r.config["morphology"] == "torque" for r in spec.expand())
+    # an unfinished muscle sweep generates nothing
+    calls.clear()
+    unfinished = _muscle_fmax_sweep(tmp_path / "u", done=False)
+    status = reproduce_mod.run_follow_ups("fig12_hopping_fmax", unfinished, tmp_path / "u")
+    assert calls == [] and "not generated" in status["fig12_hopping_fmax-quick_torque"]
+    assert reproduce_mod.run_follow_ups("fig3_oc", sweep, tmp_path) == {}
