@@ -54,3 +54,14 @@ def test_matched_tau_max_is_the_largest_peak_per_fmax_and_joint(tmp_path):
 def test_no_finished_run_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="peak_torques.json"):
         matched_tau_max(tmp_path)
+
+
+def test_only_the_runs_of_sweep_json_count(tmp_path):
+    sweep = tmp_path / "fig12_hopping_fmax"
+    sweep.mkdir()
+    _run(sweep, "a", 2000.0, 1, [10, 20, 30, 40, 20, 30, 40])
+    _run(sweep, "old", 2000.0, 1, [99, 99, 99, 99, 99, 99, 99])  # from an earlier spec: not listed
+    (sweep / "sweep.json").write_text(json.dumps({"runs": [{"run_id": "a"}, {"run_id": "pending"}]}))
+    assert [matched_tau_max(sweep)[2000.0][j] for j in JOINTS] == [10, 20, 30, 40, 20, 30, 40]
+    text, _tau = torque_spec(sweep)
+    assert list(parse_spec(text, "generated").seeds) == [1]

@@ -45,17 +45,29 @@ def _f_max(config: dict) -> float:
     return float(kwargs["f_max"])
 
 
+def _peak_runs(sweep_dir: Path) -> list[Path]:
+    """The run directories with ``peak_torques.json``: those the sweep's ``sweep.json`` lists
+    (a directory left from an earlier version of the spec, with other settings, does not count),
+    or every subdirectory of a folder without ``sweep.json``."""
+    sweep_dir = Path(sweep_dir)
+    index = sweep_dir / "sweep.json"
+    if index.is_file():
+        runs = [sweep_dir / entry["run_id"] for entry in json.loads(index.read_text()).get("runs", [])]
+    else:
+        runs = [p for p in sweep_dir.iterdir() if p.is_dir()]
+    return sorted(r for r in runs if (r / "peak_torques.json").is_file())
+
+
 def matched_tau_max(sweep_dir: str | Path) -> dict[float, dict[str, float]]:
-    """F_max -> joint -> tau_max (N m) from the sweep's ``peak_torques.json`` files.
+    """F_max -> joint -> tau_max (N m) from the sweep's ``peak_torques.json`` files (of the runs
+    its ``sweep.json`` lists, where it has one).
 
     Raises:
         FileNotFoundError: when no run of the sweep has finished (no peak_torques.json).
     """
     peaks: dict[float, dict[str, float]] = {}
-    for run in sorted(Path(sweep_dir).iterdir()):
+    for run in _peak_runs(Path(sweep_dir)):
         path = run / "peak_torques.json"
-        if not path.exists():
-            continue
         config = json.loads((run / "config.json").read_text())["config"]
         f_max = _f_max(config)
         table = json.loads(path.read_text())["peak_torques"]
@@ -96,11 +108,7 @@ def torque_spec(sweep_dir: str | Path, name: str | None = None) -> tuple[str, di
     """The TOML text of the matched torque sweep, and F_max -> tau_max per joint (action order)."""
     sweep_dir = Path(sweep_dir)
     table = matched_tau_max(sweep_dir)
-    runs = [
-        json.loads((r / "config.json").read_text())
-        for r in sorted(sweep_dir.iterdir())
-        if (r / "peak_torques.json").exists()
-    ]
+    runs = [json.loads((r / "config.json").read_text()) for r in _peak_runs(sweep_dir)]
     config = dict(runs[0]["config"])
     joints = list(next(iter(table.values())))
     tau = {f: [round(table[f][j], 3) for j in joints] for f in table}
