@@ -24,8 +24,8 @@ numbers only (lower is better unless ``higher_is_better``):
   that the k best of the pooled n_A + n_B runs are all A is C(n_A, k) / C(n_A + n_B, k)
   (:func:`top_runs_p`). reproduced if that is < 0.05, not reproduced if the same holds with A and
   B swapped (B's best runs beat every A run), else inconclusive. The test needs several runs: at
-  8 seeds each, 4 A runs must beat every B run (p = 0.038; 3 give 0.10), and with 3 or fewer
-  seeds per side no outcome reaches 0.05, so the verdict stays inconclusive.
+  8 seeds each, 4 A runs must beat every B run (p = 0.038; 3 give 0.10), and with at most 3
+  seeds on each side no outcome reaches 0.05, so the verdict stays inconclusive.
 
 Each run gives one number, its *score* (``Claim.score``):
 
