@@ -64,3 +64,20 @@ def test_the_budget_is_2n_plus_1_plus_extra_and_a_smaller_maxeval_is_refused():
         closed_loop(args, plan, t_pred=0.1, maxeval=12, seed=3)
     with pytest.raises(ValueError, match="maxeval_extra"):
         closed_loop(args, plan, maxeval_extra=-1)
+
+
+@pytest.mark.parametrize(
+    "task, morphology",
+    [("ArmHillSmoothReach", "muscle"), ("ArmHillSmoothReach", "torque"), ("FullBodySquat", "torque")],
+)
+def test_prefetching_bobyqas_first_points_changes_no_number(task, morphology):
+    args = {"task": task, "morphology": morphology}
+    env = make_env(**args)
+    low, high = env.action_space.low, env.action_space.high
+    # 12 steps: the arm's ramps, or the FullBody's motors at zero torque (its squat begins to sag)
+    plan = _plan(morphology)[:12] if task.startswith("Arm") else np.tile((low + high) / 2, (12, 1))
+    one = closed_loop(args, plan, t_pred=0.1, maxeval_extra=1, seed=3, prefetch=False)
+    batched = closed_loop(args, plan, t_pred=0.1, maxeval_extra=1, seed=3, prefetch=True)
+    assert batched.cost == one.cost and batched.evaluations == one.evaluations
+    assert batched.solve_costs == one.solve_costs
+    assert np.array_equal(batched.trajectory.qpos, one.trajectory.qpos)

@@ -75,7 +75,15 @@ def _join(prefix: Trajectories, predicted: Trajectories) -> Trajectories:
     )
 
 
+def _rollout(traj: Trajectories, i: int) -> Trajectories:
+    """Rollout ``i`` of a batch, as a batch of one."""
+    pick = slice(i, i + 1)
+    return Trajectories(traj.qpos[pick], traj.qvel[pick], traj.sensordata[pick], traj.diverged[pick], traj.dt)
+
+
 TAILS = ("plan", "none")
+#: BOBYQA's initial step (rhobeg) in normalised correction units.
+INITIAL_STEP = 0.05
 
 
 def _solve_window(
@@ -91,6 +99,7 @@ def _solve_window(
     maxeval: int | None,
     maxeval_extra: int,
     divergence_penalty: float,
+    prefetch: bool = True,
 ) -> tuple[np.ndarray, float, int]:
     """One receding-horizon solve: BOBYQA over corrections of the plan's first ``h`` steps on
     knots every ``per_knot`` control steps, predicted from the plant state ``initial`` through
@@ -116,13 +125,34 @@ def _solve_window(
         out[:h] = np.clip(base[:h] + d * (high - low), low, high)
         return out
 
+    def predict(deltas: np.ndarray) -> list[float]:
+        """Predicted episode costs of a batch of corrections, simulated in one call.
+
+        The cost is taken per rollout: a task's reductions over a batch may round differently
+        from the same rollout alone, and a prefetched value must be the one nlopt would get."""
+        pred = predictor.simulate(np.stack([controls_of(d) for d in deltas]), initial)
+        values = []
+        for i in range(len(deltas)):
+            one = _join(prefix, _rollout(pred, i))
+            value = float(np.asarray(cost(one)[0])[0])
+            values.append(divergence_penalty if pred.diverged[i] or not np.isfinite(value) else value)
+        return values
+
+    # BOBYQA's first 2n + 1 points are known before it starts: the start and +-rhobeg along each
+    # coordinate. Predicting them in one batched call (the Hill kernel vectorises over rollouts,
+    # mujoco.rollout over threads) is several times faster than one call each; nlopt's requests
+    # are then answered from this table (exact match; + 0.0 folds -0.0 into 0.0).
+    known = {}
+    if prefetch:
+        starts = np.vstack([np.zeros(n), INITIAL_STEP * np.eye(n), -INITIAL_STEP * np.eye(n)])
+        known = {(d + 0.0).tobytes(): v for d, v in zip(starts, predict(starts))}
+
     def objective(delta, grad):
         nonlocal evaluations
         evaluations += 1
-        delta = np.clip(delta, -1, 1)
-        pred = predictor.simulate(controls_of(delta)[None], initial)
-        value = float(np.asarray(cost(_join(prefix, pred))[0])[0])
-        value = divergence_penalty if pred.diverged[0] or not np.isfinite(value) else value
+        delta = np.clip(delta, -1, 1) + 0.0
+        value = known.pop(delta.tobytes(), None)
+        value = float(predict(delta[None])[0]) if value is None else float(value)
         if value < best["value"]:  # the first evaluation is delta = 0: the plan itself
             best["value"], best["delta"] = value, delta.copy()
         return value
@@ -130,7 +160,7 @@ def _solve_window(
     opt = nlopt.opt(nlopt.LN_BOBYQA, n)
     opt.set_lower_bounds(-np.ones(n))
     opt.set_upper_bounds(np.ones(n))
-    opt.set_initial_step(0.05)
+    opt.set_initial_step(INITIAL_STEP)
     opt.set_maxeval(maxeval or 2 * n + 1 + maxeval_extra)
     opt.set_min_objective(objective)
     try:
@@ -155,6 +185,7 @@ def closed_loop(
     progress: Callable[[int, int], None] | None = None,
     tail: str = MPCConfig.tail,
     maxeval_extra: int = MPCConfig.maxeval_extra,
+    prefetch: bool = True,
 ) -> MPCResult:
     """Run MPC on a plant from its reset state (defaults: :class:`~myomorph.optim.config.MPCConfig`'s).
 
@@ -175,6 +206,8 @@ def closed_loop(
             score only up to the window's end (greedy). See the module docstring.
         maxeval_extra: evaluations after BOBYQA's 2n + 1 model-building ones, when ``maxeval``
             is not given.
+        prefetch: predict BOBYQA's 2n + 1 initial points of each solve in one batched simulator
+            call (same numbers, faster); False evaluates every point on its own.
     """
     if not t_pred > 0 or not knot > 0:
         raise ValueError(f"t_pred and knot must be positive, got {t_pred!r}, {knot!r}")
@@ -219,6 +252,7 @@ def closed_loop(
             maxeval,
             maxeval_extra,
             divergence_penalty,
+            prefetch,
         )
         evaluations += used
         solve_costs.append(solve_cost)
