@@ -16,6 +16,7 @@ import numpy as np
 from myomorph.envs import make_env
 from myomorph.optim import cmaes
 from myomorph.optim.problem import ControlProblem
+from myomorph.progress import generation_progress
 from myomorph.studies.tau_max import replay_peak
 
 TASKS = ("FullBodySquat", "FullBodyJump")
@@ -35,7 +36,8 @@ def peak_torques(
     for seed in seeds:
         problem = ControlProblem({"task": task, "morphology": "muscle"}, c=c, workers=workers)
         try:
-            state = cmaes.optimize(problem, generations=generations, popsize=popsize, seed=seed)
+            progress = generation_progress(f"{task} seed {seed}", generations)
+            state = cmaes.optimize(problem, generations=generations, popsize=popsize, seed=seed, callback=progress)
             controls = problem.param.controls(state.best_x)[0]
         finally:
             problem.close()

@@ -17,6 +17,7 @@ from myomorph.envs import make_env
 from myomorph.optim import cmaes
 from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem, episode_duration
+from myomorph.progress import generation_progress
 
 
 def peak_torques(
@@ -35,7 +36,8 @@ def peak_torques(
             c=c,
             workers=workers,
         )
-        state = cmaes.optimize(problem, generations=generations, seed=seed)
+        progress = generation_progress(f"{task} seed {seed}", generations)
+        state = cmaes.optimize(problem, generations=generations, seed=seed, callback=progress)
         controls = problem.param.controls(state.best_x)[0]
         problem.close()
         peaks.append(replay_peak(task, controls))
