@@ -15,16 +15,19 @@ fb = importlib.import_module("myomorph.models.full_body")  # the module (myomorp
 MORPHOLOGIES = ("muscle", "torque")
 #: Torque limits per controlled joint (N m, action order: ankle, knee, hip per side, lumbar,
 #: cervical), matched to the largest joint torques the Hill-muscle body produced in its
-#: optimised squats and jumps, as the paper did (Suppl. B.1), at a small budget:
-#: ``python -m myomorph.studies.full_body_tau_max --generations 8 --seeds 1 --workers 2``
-#: (CMA-ES, population 36, 8 generations, c = 0.15 s) printed
+#: optimised squats and jumps, as the paper did (Suppl. B.1):
+#: ``python -m myomorph.studies.full_body_tau_max --generations 30 --seeds 1 2 --workers 2``
+#: (CMA-ES, population 36, 30 generations, c = 0.15 s; the medium budget's generations) printed
 #:
 #:     task           seed   cost    ankle_r    knee_r     hip_r   ankle_l    knee_l     hip_l    lumbar  cervical
-#:     FullBodySquat     1  150.79      64.3      20.5      20.1      64.3      20.5      20.2      43.5      13.7
-#:     FullBodyJump      1   -1.02      94.3     121.5      44.6      94.4     121.5      44.6     132.5      25.2
+#:     FullBodySquat     1  104.51      65.0      45.8      30.0      65.1      45.8      30.0      54.4      13.2
+#:     FullBodySquat     2  103.32       9.8      38.1      31.5       9.8      38.1      31.6      51.9       8.4
+#:     FullBodyJump      1   -1.03     107.0     103.7     113.7     107.0     103.7     113.7     156.4      29.1
+#:     FullBodyJump      2   -1.03     106.8     104.8      93.2     106.8     104.8      93.2     153.4      29.8
 #:
-#: the peaks all in the jump; rounded up. A longer optimisation may use more (rerun and update).
-TAU_MAX = (95.0, 122.0, 45.0, 95.0, 122.0, 45.0, 133.0, 26.0)
+#: the peaks all in the jump; rounded up (the 8-generation study of issue 11 gave 95 / 122 / 45 /
+#: 133 / 26). The paper optimised 100 generations: a longer study may use more (rerun and update).
+TAU_MAX = (108.0, 105.0, 114.0, 108.0, 105.0, 114.0, 157.0, 30.0)
 MUSCLE = {"symmetric": True, "params": fb.hill_params()}
 #: The Hill-muscle variants of the paper's Fig. 11 (Suppl. G.1), on the squat.
 ABLATIONS = {
