@@ -81,3 +81,18 @@ def test_prefetching_bobyqas_first_points_changes_no_number(task, morphology):
     assert batched.cost == one.cost and batched.evaluations == one.evaluations
     assert batched.solve_costs == one.solve_costs
     assert np.array_equal(batched.trajectory.qpos, one.trajectory.qpos)
+
+
+@pytest.mark.parametrize("morphology", ["muscle", "torque"])
+def test_a_closed_loop_resumed_from_its_step_state_gives_the_uninterrupted_numbers(morphology):
+    args = {"task": "ArmHillSmoothReach", "morphology": morphology}
+    plant = {**args, "perturbations": [AddedMass("forearm", 1.0, (0.17, 0.0, 0.0))]}
+    plan = _plan(morphology)[:15]
+    states = []
+    straight = closed_loop(args, plan, t_pred=0.1, maxeval_extra=1, seed=3, plant_args=plant, on_step=states.append)
+    assert [s["step"] for s in states] == list(range(1, 16))
+    resumed = closed_loop(args, plan, t_pred=0.1, maxeval_extra=1, seed=3, plant_args=plant, resume=states[6])
+    assert resumed.cost == straight.cost and resumed.evaluations == straight.evaluations
+    assert resumed.solve_costs == straight.solve_costs
+    assert np.array_equal(resumed.controls, straight.controls)
+    assert np.array_equal(resumed.trajectory.qpos, straight.trajectory.qpos)

@@ -72,3 +72,31 @@ def test_a_run_whose_every_rollout_diverged_is_flagged_not_silently_done(tmp_pat
 
     assert main(["report", str(tmp_path / "oc_test"), "--out", str(tmp_path / "page")]) == 0
     assert "## Diverged runs" in (tmp_path / "page" / "report.md").read_text()
+
+
+def test_an_interrupted_mpc_run_resumes_its_closed_loop_where_it_stopped(tmp_path, monkeypatch):
+    import myomorph.experiments.adapters.mpc as adapter
+
+    extra = "t_pred = 0.05\nknot = 0.05\nmaxeval = 6\nload_mass = 1.0"
+    _, straight = _run(tmp_path / "straight", "mpc", extra)
+    closed_loop, started = adapter.closed_loop, []
+
+    def interrupted(*args, on_step, resume, **kwargs):
+        started.append(resume)
+
+        def step(state):
+            on_step(state)
+            if state["step"] == 40 and resume is None:
+                raise KeyboardInterrupt  # the first attempt is killed after 40 of 90 steps
+
+        return closed_loop(*args, on_step=step, resume=resume, **kwargs)
+
+    monkeypatch.setattr(adapter, "closed_loop", interrupted)
+    spec = parse_spec(SPEC.format(learner="mpc", extra=extra))
+    with pytest.raises(KeyboardInterrupt):
+        run_spec(spec, tmp_path / "split", backend="serial", log=None)
+    run_dir, again = _run(tmp_path / "split", "mpc", extra)
+    assert started[0] is None and started[1]["step"] == 40
+    assert (run_dir / "mpc.ckpt.pkl").exists()
+    timing = ("mpc_wall_time",)
+    assert {k: v for k, v in again.items() if k not in timing} == {k: v for k, v in straight.items() if k not in timing}

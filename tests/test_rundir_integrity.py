@@ -185,8 +185,10 @@ def test_a_truncated_checkpoint_names_the_file_and_the_way_out(tmp_path):
     assert res.runs[0].status == "failed"
     assert "checkpoint.pkl" in error and "truncated or corrupt" in error
     assert f"--restart-run {run_dir.name}" in error
+    (run_dir / "mpc.ckpt.pkl").write_bytes(b"a phase checkpoint of the old attempt")
     again = run_spec(spec, tmp_path / "out", backend="serial", log=None, restart_runs=[run_dir.name])
     assert again.ok and (run_dir / "result.json").read_text() == good
+    assert not (run_dir / "mpc.ckpt.pkl").exists()  # restarting discards the phase checkpoints too
 
 
 def test_a_corrupt_result_does_not_count_as_done_and_is_recomputed(tmp_path):

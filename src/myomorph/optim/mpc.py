@@ -186,6 +186,8 @@ def closed_loop(
     tail: str = MPCConfig.tail,
     maxeval_extra: int = MPCConfig.maxeval_extra,
     prefetch: bool = True,
+    resume: dict | None = None,
+    on_step: Callable[[dict], None] | None = None,
 ) -> MPCResult:
     """Run MPC on a plant from its reset state (defaults: :class:`~myomorph.optim.config.MPCConfig`'s).
 
@@ -208,6 +210,11 @@ def closed_loop(
             is not given.
         prefetch: predict BOBYQA's 2n + 1 initial points of each solve in one batched simulator
             call (same numbers, faster); False evaluates every point on its own.
+        on_step: called after every control step with the loop's state (a dict of arrays and
+            numbers: the plan, the applied controls, the plant's state, the counters), for a
+            checkpoint.
+        resume: such a state: continue the loop from there, with the same numbers as a run
+            that was never interrupted (the predictions are a pure function of their inputs).
     """
     if not t_pred > 0 or not knot > 0:
         raise ValueError(f"t_pred and knot must be positive, got {t_pred!r}, {knot!r}")
@@ -230,10 +237,17 @@ def closed_loop(
 
     plant.reset(seed=seed)
     qpos, qvel, sens = [plant.data.qpos.copy()], [plant.data.qvel.copy()], [plant.data.sensordata.copy()]
-    diverged = False
+    diverged, first = False, 0
     evaluations, solve_costs, start = 0, [], time.perf_counter()
     applied = np.zeros_like(plan)
-    for k in range(steps):
+    if resume is not None:
+        first, diverged, evaluations = int(resume["step"]), bool(resume["diverged"]), int(resume["evaluations"])
+        plan, applied = np.array(resume["plan"]), np.array(resume["applied"])
+        qpos, qvel, sens = ([row.copy() for row in resume[key]] for key in ("qpos", "qvel", "sens"))
+        solve_costs = list(resume["solve_costs"])
+        start -= float(resume["wall_time"])
+        plant.set_sim_state(resume["plant"])
+    for k in range(first, steps if not diverged else first):
         h = min(horizon, steps - k)
         prefix = Trajectories(
             np.array(qpos)[None], np.array(qvel)[None], np.array(sens)[None], np.array([diverged]), control_dt
@@ -263,6 +277,22 @@ def closed_loop(
         qpos.append(plant.data.qpos.copy())
         qvel.append(plant.data.qvel.copy())
         sens.append(plant.data.sensordata.copy())
+        if on_step:
+            on_step(
+                dict(
+                    step=k + 1,
+                    diverged=diverged,
+                    evaluations=evaluations,
+                    plan=plan.copy(),
+                    applied=applied.copy(),
+                    qpos=np.array(qpos),
+                    qvel=np.array(qvel),
+                    sens=np.array(sens),
+                    solve_costs=list(solve_costs),
+                    wall_time=time.perf_counter() - start,
+                    plant=plant.get_sim_state(),
+                )
+            )
         if progress:
             progress(k + 1, steps)
         if diverged:

@@ -9,6 +9,7 @@ import os
 import pickle
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -239,6 +240,29 @@ class RunContext:
             "state": obj,
         }
         store.atomic_write_bytes(self._ckpt_path, pickle.dumps(payload, pickle.HIGHEST_PROTOCOL))
+
+    def save_phase_checkpoint(self, phase: str, obj: Any) -> None:
+        """Pickle ``obj`` as the checkpoint of one phase of the run (``<phase>.ckpt.pkl``, atomic),
+        beside the main checkpoint: for a learner whose later phase (MPC's closed loop) follows
+        a checkpointed one. Discarded on restart; the learner checks it belongs to this run."""
+        store.atomic_write_bytes(
+            self.run_dir / f"{phase}{store.PHASE_CHECKPOINT_SUFFIX}", pickle.dumps(obj, pickle.HIGHEST_PROTOCOL)
+        )
+
+    def load_phase_checkpoint(self, phase: str) -> Any | None:
+        """The object last given to ``save_phase_checkpoint(phase, ...)``, or None (also for a
+        torn file, which a resume then recomputes)."""
+        path = self.run_dir / f"{phase}{store.PHASE_CHECKPOINT_SUFFIX}"
+        try:
+            return pickle.loads(path.read_bytes())
+        except FileNotFoundError:
+            return None
+        except Exception as exc:  # noqa: BLE001 - a torn pickle raises many kinds of error
+            warnings.warn(
+                f"{path}: unreadable phase checkpoint ({type(exc).__name__}: {exc}); recomputing the phase",
+                stacklevel=2,
+            )
+            return None
 
     def load_checkpoint(self) -> Any | None:
         """The state last given to ``save_checkpoint`` (by any attempt of this run), or None."""

@@ -101,6 +101,8 @@ def write_record(run_dir: Path, record: dict, extendable: tuple[str, ...] = ()) 
 def _clear(run_dir: Path) -> None:
     for name in (store.RESULT, store.CHECKPOINT, store.METRICS, store.ERROR, store.CONFIG):
         (run_dir / name).unlink(missing_ok=True)
+    for phase in run_dir.glob("*" + store.PHASE_CHECKPOINT_SUFFIX):
+        phase.unlink()
     store.append_event(run_dir, "restart")
 
 

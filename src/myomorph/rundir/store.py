@@ -47,10 +47,14 @@ VERSIONS = "versions.json"
 EVENTS = "events.jsonl"
 METRICS = "metrics.csv"
 CHECKPOINT = "checkpoint.pkl"
+#: Suffix of a learner phase's own checkpoint, ``<phase>.ckpt.pkl`` (e.g. MPC's closed loop after
+#: a checkpointed warm start); discarded with the run's checkpoint on restart.
+PHASE_CHECKPOINT_SUFFIX = ".ckpt.pkl"
 LOCK = "lock"
 
 __all__ = [
     "CHECKPOINT",
+    "PHASE_CHECKPOINT_SUFFIX",
     "CONFIG",
     "ERROR",
     "EVENTS",

@@ -1,7 +1,9 @@
 """The ``mpc`` learner: CMA-ES warm start (checkpointed), then MPC on a possibly loaded plant
 (config: :class:`~myomorph.optim.config.MPCConfig`).
 
-The MPC phase is not checkpointed: an interrupted run repeats it from the finished warm start.
+The closed loop is checkpointed after every control step (``mpc.ckpt.pkl``, with the warm-start
+plan it belongs to): an interrupted run resumes it at the step where it stopped, with the same
+numbers as an uninterrupted run (a changed warm start starts the loop over).
 Writes ``mpc_trajectory.npz`` (plant and open-loop joint trajectories, controls, the cost over
 time; for a body with a free root also ``hip_height``, ``open_loop_hip_height`` and the hip
 force), which :mod:`myomorph.report.mpc` and :mod:`myomorph.report.squat_force` draw.
@@ -40,6 +42,8 @@ def run_mpc(config: dict, run) -> dict:
     cost = task_cost(model_env)
     open_loop = EnvLoop(make_env(**plant), cfg.reset_seed).simulate(plan[None])
     open_loop_cost = float(np.asarray(cost(open_loop)[0])[0])
+    saved = run.load_phase_checkpoint("mpc")
+    resume = saved["state"] if saved is not None and np.array_equal(saved["warm_plan"], plan) else None
     result = closed_loop(
         args,
         plan,
@@ -53,6 +57,8 @@ def run_mpc(config: dict, run) -> dict:
         divergence_penalty=cfg.divergence_penalty,
         progress=lambda k, n: run.progress(k, n, unit="mpc step"),
         tail=cfg.tail,
+        resume=resume,
+        on_step=lambda state: run.save_phase_checkpoint("mpc", {"warm_plan": plan, "state": state}),
     )
     extra = {}
     model = model_env.model
