@@ -150,3 +150,38 @@ def test_bad_reference_switches_are_named():
         ReferenceMuscle(curves="weird")
     with pytest.raises(ValueError, match="ablation"):
         ReferenceMuscle(ablate=("fl", "tendon"))
+
+
+@pytest.mark.parametrize("env_id", ["myomorph/ArmReachPrecise-muscle-v0", "myomorph/BipedHop-muscle-v0"])
+def test_native_observation_is_its_formula_bit_for_bit(env_id):
+    """The native muscle's observation block is l_i = actuator_length + l_ref_i, velocity,
+    F_i = -actuator_force and activation, read from MuJoCo's data (the computation before
+    observe wrote into kept buffers), bit for bit; earlier observations stay as they were."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    inner = env.unwrapped
+    morph, m, d = inner.morphology, inner.model, inner.data
+    ids = [m.actuator(n).id for n in morph.actuator_names()]
+    joints = [m.joint(j) for j in inner.body.joints]
+    qpos_adr, dof_adr = [j.qposadr[0] for j in joints], [j.dofadr[0] for j in joints]
+    block = inner._morph_slice
+
+    def expected():
+        parts = [d.qpos[qpos_adr], d.qvel[dof_adr]]
+        parts += [d.actuator_length[ids] + morph.l_ref, d.actuator_velocity[ids].copy()]
+        parts += [-d.actuator_force[ids], d.act[m.actuator_actadr[ids]]]
+        return np.concatenate(parts)
+
+    obs, _ = env.reset(seed=4)
+    kept = [(obs, obs.copy())]
+    assert obs[: block.stop].tobytes() == expected().tobytes()
+    actions = np.random.default_rng(1).uniform(0, 1, (60, *env.action_space.shape))
+    for a in actions:
+        obs, _, terminated, truncated, _ = env.step(a)
+        assert obs[: block.stop].tobytes() == expected().tobytes()
+        kept.append((obs, obs.copy()))
+        if terminated or truncated:
+            break
+    assert all(o.tobytes() == c.tobytes() for o, c in kept)  # fresh memory every step
+    assert len({id(o) for o, _ in kept}) == len(kept)

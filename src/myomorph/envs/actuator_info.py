@@ -14,6 +14,9 @@ class _TorqueSnapshot:
         self.qfrc_actuator = qfrc_actuator
 
 
+_WHOLE = slice(None)
+
+
 def _read_only(self, *args, **kwargs):
     raise TypeError("info['actuator'] is read-only; copy it with dict(info['actuator'])")
 
@@ -40,11 +43,13 @@ class ActuatorInfo(dict):
 
     def __init__(self, morphology, model, qfrc_actuator: np.ndarray, block: np.ndarray) -> None:
         super().__init__()
-        self._args = (morphology, model, qfrc_actuator, block)
+        self._args = (morphology, model, qfrc_actuator, block, _WHOLE)
 
     @classmethod
     def _make(cls, args: tuple) -> "ActuatorInfo":
-        """``ActuatorInfo(*args)`` without the Python-level ``__init__`` call (the env's path)."""
+        """The env's path: ``args = (morphology, model, qfrc_actuator, obs, morph_slice)``, the
+        observation and the slice of its morphology block (sliced on first access, not at the
+        step), built without the Python-level ``__init__`` call."""
         info = dict.__new__(cls)
         info._args = args
         return info
@@ -52,8 +57,8 @@ class ActuatorInfo(dict):
     def _fill(self) -> None:
         args = self._args
         if args is not None:
-            morphology, model, qfrc_actuator, block = args
-            dict.update(self, morphology.actuator_info(model, _TorqueSnapshot(qfrc_actuator), block))
+            morphology, model, qfrc_actuator, obs, block = args
+            dict.update(self, morphology.actuator_info(model, _TorqueSnapshot(qfrc_actuator), obs[block]))
             self._args = None
 
     @property

@@ -147,6 +147,7 @@ class MorphologyEnv(gym.Env):
             type(morphology).joint_torque is Morphology.joint_torque
             and type(morphology).actuator_info is not Morphology.actuator_info
         )
+        self._qfrc_actuator = self.data.qfrc_actuator  # a live view (MjData's arrays never move)
         self._diverged = False
         self._last_obs = np.zeros(start)
         self._last_distance = float("nan")
@@ -261,7 +262,7 @@ class MorphologyEnv(gym.Env):
     def _info(self, terms: dict[str, float], task_info: dict[str, Any], obs: np.ndarray) -> dict[str, Any]:
         if self._lazy_actuator:
             actuator = _make_actuator_info(
-                (self.morphology, self.model, self.data.qfrc_actuator.copy(), obs[self._morph_slice])
+                (self.morphology, self.model, self._qfrc_actuator.copy(), obs, self._morph_slice)
             )
         else:
             actuator = self.morphology.actuator_info(self.model, self.data, obs[self._morph_slice])

@@ -181,7 +181,8 @@ class Morphology(abc.ABC):
 
     @abc.abstractmethod
     def observe(self, model: mujoco.MjModel, data: mujoco.MjData) -> list[np.ndarray]:
-        """The observation blocks, matching ``obs_terms`` (may be views into ``data``)."""
+        """The observation blocks, matching ``obs_terms`` (may be views into ``data`` or buffers
+        the morphology overwrites at the next call: the env copies them at once)."""
 
     def joint_torque(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """Torque the actuators apply on each controlled joint (N m), at the current instant."""

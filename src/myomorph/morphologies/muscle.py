@@ -233,6 +233,18 @@ class Muscle(MusclePair):
         self._velocity = data.actuator_velocity[ids]
         self._force = data.actuator_force[ids]
         self._activation = data.act[fast_index(model.actuator_actadr[ids])]
+        # observe computes l_i and F_i into kept buffers (the env copies them into the fresh
+        # observation at once): no allocation, and the same list every call
+        n = self._n_muscles
+        self._obs_length, self._obs_force = np.empty(n), np.empty(n)
+        self._obs_blocks = [self._obs_length, self._velocity, self._obs_force, self._activation]
 
     def observe(self, model, data) -> list[np.ndarray]:
-        return [self._length + self.l_ref, self._velocity, -self._force, self._activation]
+        # l_i = actuator_length + l_ref_i and F_i = -actuator_force, written in place (positional
+        # ``out``: the cheapest ufunc call); the values are those of ``a + b`` and ``-a``
+        _add(self._length, self.l_ref, self._obs_length)
+        _negative(self._force, self._obs_force)
+        return self._obs_blocks
+
+
+_add, _negative = np.add, np.negative
