@@ -1,18 +1,24 @@
 """Speed of open-loop optimal control: one full CMA-ES run on the Hill arm and on the torque arm.
 
-    python benchmarks/oc_speed.py [--generations 100] [--workers 2]
+    python benchmarks/oc_speed.py [--generations 100] [--workers 2] [--before]
 
 For each morphology on ArmHill smooth point-reaching (0.9 s, c = 0.3 s, population 36): the wall
-time of the CMA-ES run with the batched simulator myomorph picks (``mujoco.rollout`` over threads
-for the torque arm, the Hill muscle's vectorised batch over threads for the muscle arm), its
-rollouts/s and physics steps/s, and the rollouts/s of the naive sequential loop (``env.step``,
-one rollout after another) measured on one generation in the same run, with the speed-up.
-Target (issue 4): the Hill arm's full run under 30 s on a 2-core machine.
+time of the CMA-ES run with the batched simulator myomorph picks (``make_simulator``:
+``mujoco.rollout`` over threads for the torque arm; for the Hill muscle its compiled batch loop
+over threads, :class:`~myomorph.envs.hill_batch.ThreadedHillBatch`), its rollouts/s and physics
+steps/s, and the rollouts/s of the naive sequential loop (``env.step``, one rollout after
+another) measured on one generation in the same run, with the speed-up. ``--before`` adds the
+Hill arm's previous simulator (the Python loop of ``HillBatch`` in a process pool) as a third
+run. The runs go generation by generation in turn (``cmaes.step`` on each one's own state, the
+same results as ``cmaes.optimize``), so that load on a shared machine hits them alike; a run's
+wall time is the sum of its generations'. Targets (issue 4, issue 13): the Hill arm's full run
+under 30 s on a 2-core machine, at most 1.5x the torque run.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import time
 
@@ -20,9 +26,10 @@ import mujoco
 import numpy as np
 
 from myomorph.envs import make_env
+from myomorph.envs.batch import EnvLoop, ProcessPoolBatch
 from myomorph.optim import cmaes
+from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem
-from myomorph.envs.batch import EnvLoop
 
 
 def main() -> None:
@@ -30,32 +37,46 @@ def main() -> None:
     parser.add_argument("--generations", type=int, default=100)
     parser.add_argument("--popsize", type=int, default=36)
     parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
+    parser.add_argument("--before", action="store_true", help="also run the previous Hill simulator")
     args = parser.parse_args()
     print(
         f"oc_speed: ArmHillSmoothReach, {args.popsize} x {args.generations}, 0.9 s, c = 0.3 s; "
-        f"mujoco {mujoco.__version__}, {platform.machine()}"
+        f"mujoco {mujoco.__version__}, {platform.machine()}; load average {os.getloadavg()[0]:.1f} "
+        f"on {os.cpu_count()} cores"
     )
+    runs = {"muscle": "muscle", "torque": "torque"}
+    if args.before:
+        runs = {"muscle": "muscle", "muscle (before)": "muscle", "torque": "torque"}
+    problems, states = {}, {}
+    for name, morph in runs.items():
+        env_args = {"task": "ArmHillSmoothReach", "morphology": morph}
+        problems[name] = ControlProblem(env_args, duration=0.9, c=0.3, workers=args.workers)
+        if name == "muscle (before)":
+            problems[name].close()
+            problems[name].simulator = ProcessPoolBatch(env_args, problems[name].seed, args.workers, compiled=False)
+        problems[name].simulator.simulate(problems[name].param.controls(np.full((2, problems[name].dim), 0.5)))
+        states[name] = cmaes.start(problems[name].dim, OCConfig.x0, OCConfig.sigma, args.popsize, seed=1)
+    for _ in range(args.generations):
+        for name in runs:
+            cmaes.step(states[name], problems[name])
     print(
-        f"{'morphology':10s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
-        f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s}"
+        f"{'morphology':16s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
+        f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s} {'vs torque':>10s}"
     )
-    for morph in ("muscle", "torque"):
-        args_env = {"task": "ArmHillSmoothReach", "morphology": morph}
-        problem = ControlProblem(args_env, duration=0.9, c=0.3, workers=args.workers)
+    walls = {name: state.wall_time for name, state in states.items()}
+    for name, state in states.items():
+        problem = problems[name]
         steps_per_rollout = problem.param.steps * problem.env.frame_skip
-        start = time.perf_counter()
-        state = cmaes.optimize(problem, generations=args.generations, popsize=args.popsize, seed=1)
-        wall = time.perf_counter() - start
-        rate = state.evaluations / wall
-        naive = EnvLoop(make_env(**args_env), seed=0)
+        rate = state.evaluations / walls[name]
+        naive = EnvLoop(make_env(**problem.env_args), seed=0)
         x = np.random.default_rng(0).uniform(0, 1, size=(args.popsize, problem.dim))
         start = time.perf_counter()
         naive.simulate(problem.param.controls(x))
         naive_rate = args.popsize / (time.perf_counter() - start)
         problem.close()
         print(
-            f"{morph:10s} {wall:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
-            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f}"
+            f"{name:16s} {walls[name]:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
+            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f} {walls[name] / walls['torque']:10.2f}"
         )
 
 

@@ -134,3 +134,70 @@ def test_batch_on_arm_hill(task):
     got = HillBatch(env).simulate(u)
     assert_same(got, EnvLoop(env).simulate(u))
     assert env.model.nsensordata == (13 if task == "BallHit" else 7)
+
+
+@pytest.mark.parametrize(
+    "kwargs, integrator",
+    [
+        ({}, None),  # RK4: the compiled mj_step sequence
+        ({}, "EULER"),  # mj_step1 / mj_step2
+        ({}, "IMPLICITFAST"),
+        ({"ablate": ("fl", "fv", "activation")}, "EULER"),
+        ({"coupling": "start", "method": "euler", "n_substeps": 5}, None),
+    ],
+)
+def test_compiled_loop_equals_the_python_loop(kwargs, integrator):
+    """The compiled control step (MuJoCo's C functions called from numba) makes the Python
+    loop's calls in the same order: the same trajectories and muscle forces, bit for bit."""
+    env = make(HillMuscle(**kwargs), integrator)
+    fast, slow = HillBatch(env, seed=5), HillBatch(env, seed=5, compiled=False)
+    assert fast.compiled and not slow.compiled
+    u = stimulations(4, 60)
+    got = fast.simulate(u)
+    assert_same(got, slow.simulate(u))
+    np.testing.assert_array_equal(fast.muscle_force, slow.muscle_force)
+    np.testing.assert_array_equal(fast.muscle_activation, slow.muscle_activation)
+    assert np.abs(got.qpos[1:, -1] - got.qpos[0, -1]).max() > 0.05  # the members did move apart
+
+
+def test_constant_lever_arms_take_the_python_loop():
+    assert not HillBatch(make(HillMuscle(constant_lever_arms=True))).compiled
+
+
+def test_compiled_loop_flags_mujoco_warnings_as_the_env_does():
+    """A start state MuJoCo rejects (huge velocities: its divergence warning on the first
+    physics step) stops each rollout where the env's step stops, flagged as diverged."""
+    env = make()
+    env.reset(seed=1)
+    env.data.qvel[:] = 1e11
+    initial = env.get_sim_state()
+    u = stimulations(3, 5)
+    fast, slow = (
+        HillBatch(env).simulate(u, initial=initial),
+        HillBatch(env, compiled=False).simulate(u, initial=initial),
+    )
+    assert fast.diverged.all()
+    assert_same(fast, slow)
+    assert_same(fast, EnvLoop(env).simulate(u, initial=initial))
+
+
+def test_threaded_batch_equals_one_batch():
+    """ThreadedHillBatch (chunks on threads, each a HillBatch of its own env) gives the numbers
+    of one HillBatch of the whole population; make_simulator picks it for the Hill arm."""
+    from myomorph.envs import make_env
+    from myomorph.envs.batch import make_simulator
+    from myomorph.envs.hill_batch import ThreadedHillBatch
+
+    args = {"task": "ArmHillSmoothReach", "morphology": "muscle"}
+    u = stimulations(5, 25, seed=2)
+    threaded = make_simulator(args, seed=3, workers=2)
+    try:
+        assert isinstance(threaded, ThreadedHillBatch)
+        got = threaded.simulate(u)
+        one = HillBatch(make_env(**args), seed=3, compiled=False)
+        assert_same(got, one.simulate(u))
+        np.testing.assert_array_equal(threaded.muscle_force, one.muscle_force)
+        with pytest.raises(ValueError, match="shape"):
+            threaded.simulate(np.zeros((2, 5, 4)))
+    finally:
+        threaded.close()

@@ -12,6 +12,8 @@ from the env's reset state or from ``initial``, a state of ``MorphologyEnv.get_s
 * :class:`ProcessPoolBatch`: chunks of the population in a process pool over the cores.
   Each worker uses the morphology's batch kernel where it has one (the Hill muscle's, driven by
   :class:`~myomorph.envs.hill_batch.HillBatch`).
+* :class:`~myomorph.envs.hill_batch.ThreadedHillBatch`: chunks on threads of this process,
+  for the Hill muscle's compiled batch loop (which releases the GIL).
 
 :func:`make_simulator` picks the fastest exact one for an env.
 
@@ -169,26 +171,27 @@ class EnvLoop:
 _WORKER_SIMULATORS: dict[str, Any] = {}
 
 
-def _in_process(env: MorphologyEnv, seed: int):
+def _in_process(env: MorphologyEnv, seed: int, compiled: bool = True):
     """The simulator of a Python-stepped env in this process: the morphology's batch kernel
-    driven by :class:`~myomorph.envs.hill_batch.HillBatch` where it has one, else the env loop."""
+    driven by :class:`~myomorph.envs.hill_batch.HillBatch` where it has one (``compiled``: its
+    compiled loop where that applies), else the env loop."""
     if env.morphology.has_batch_kernel:
         from myomorph.envs.hill_batch import HillBatch  # numba loads only for such morphologies
 
-        return HillBatch(env, seed)
+        return HillBatch(env, seed, compiled=compiled)
     return EnvLoop(env, seed)
 
 
-def _worker_simulator(env_args: dict[str, Any], seed: int):
+def _worker_simulator(env_args: dict[str, Any], seed: int, compiled: bool = True):
     """This worker process's simulator for an env (built once, then reused)."""
-    key = repr((sorted(env_args.items()), seed))
+    key = repr((sorted(env_args.items()), seed, compiled))
     if key not in _WORKER_SIMULATORS:
-        _WORKER_SIMULATORS[key] = _in_process(make_env(**env_args), seed)
+        _WORKER_SIMULATORS[key] = _in_process(make_env(**env_args), seed, compiled)
     return _WORKER_SIMULATORS[key]
 
 
-def _simulate_chunk(env_args: dict[str, Any], seed: int, controls: np.ndarray, initial) -> Trajectories:
-    return _worker_simulator(env_args, seed).simulate(controls, initial)
+def _simulate_chunk(env_args: dict[str, Any], seed: int, controls: np.ndarray, initial, compiled=True) -> Trajectories:
+    return _worker_simulator(env_args, seed, compiled).simulate(controls, initial)
 
 
 class ProcessPoolBatch:
@@ -200,10 +203,14 @@ class ProcessPoolBatch:
             build their own env.
         seed: the reset seed.
         workers: processes (default: the machine's cores).
+        compiled: False makes the workers' Hill batches take their Python loop (the same
+            numbers; for benchmarks of the two).
     """
 
-    def __init__(self, env_args: dict[str, Any], seed: int = 0, workers: int | None = None) -> None:
-        self.env_args, self.seed = dict(env_args), seed
+    def __init__(
+        self, env_args: dict[str, Any], seed: int = 0, workers: int | None = None, compiled: bool = True
+    ) -> None:
+        self.env_args, self.seed, self.compiled = dict(env_args), seed, compiled
         self.env = make_env(**self.env_args)
         self.workers = workers or os.cpu_count() or 1
         self._pool = ProcessPoolExecutor(self.workers)
@@ -212,7 +219,11 @@ class ProcessPoolBatch:
         controls = _check_controls(self.env, controls)
         chunks = [c for c in np.array_split(controls, self.workers) if len(c)]
         n = len(chunks)
-        parts = list(self._pool.map(_simulate_chunk, [self.env_args] * n, [self.seed] * n, chunks, [initial] * n))
+        parts = list(
+            self._pool.map(
+                _simulate_chunk, [self.env_args] * n, [self.seed] * n, chunks, [initial] * n, [self.compiled] * n
+            )
+        )
         return Trajectories(
             np.concatenate([p.qpos for p in parts]),
             np.concatenate([p.qvel for p in parts]),
@@ -227,9 +238,11 @@ class ProcessPoolBatch:
 
 def make_simulator(env_args: dict[str, Any], seed: int = 0, workers: int | None = None):
     """The fastest exact simulator for an env: ``mujoco.rollout`` over threads for native
-    morphologies; otherwise the morphology's batch kernel (the Hill muscle's) or the env
-    loop, in a process pool over ``workers`` processes when there are several (processes beat
-    threads here: the Python between MuJoCo calls holds the GIL)."""
+    morphologies; for the Hill muscle along tendons, its compiled batch loop over ``workers``
+    threads (:class:`~myomorph.envs.hill_batch.ThreadedHillBatch`: the loop releases the GIL);
+    otherwise the morphology's batch kernel or the env loop, in a process pool over ``workers``
+    processes when there are several (processes beat threads there: the Python between MuJoCo
+    calls holds the GIL)."""
     env = make_env(**env_args)
     n = workers or os.cpu_count() or 1
     if env.timed_forces:  # forces applied while stepping: only the env's own step has them
@@ -237,5 +250,10 @@ def make_simulator(env_args: dict[str, Any], seed: int = 0, workers: int | None 
     if not env.morphology.python_step:
         return NativeBatch(env, seed, nthread=n)
     if n > 1:
+        if env.morphology.has_batch_kernel:
+            from myomorph.envs.hill_batch import HillBatch, ThreadedHillBatch
+
+            if HillBatch(env, seed).compiled:
+                return ThreadedHillBatch([env] + [make_env(**env_args) for _ in range(n - 1)], seed)
         return ProcessPoolBatch(env_args, seed, n)
     return _in_process(env, seed)

@@ -25,11 +25,25 @@ equal stepping the env once per sequence bit for bit (``tests/test_hill_coupling
 * per control step: the env's closing ``mj_forward`` (forces for the new state, sensors and
   the solver's warm start), and its divergence check after every physics step: a simulation
   that raises a MuJoCo divergence warning stops there and is flagged in ``diverged``.
+
+Where it can (the Hill muscle along tendons, MuJoCo's library found), the physics steps of a
+control step and the closing forward run in one compiled call (:func:`_control_step`) that
+calls MuJoCo's C functions directly (``ctypes`` handles of the library the bindings loaded,
+passed to numba) and the muscle kernel in between: the same calls in the same order, so the
+same numbers, without a Python call per MuJoCo function and simulation; it releases the GIL,
+so :class:`ThreadedHillBatch` runs chunks of a population on threads of one process. Without
+it (constant lever arms, or no library handle) the Python loop below runs the same sequence.
 """
 
 from __future__ import annotations
 
+import ctypes
+import glob
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import mujoco
+import numba
 import numpy as np
 
 from myomorph.envs.base import MorphologyEnv
@@ -42,6 +56,110 @@ _VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 # integrators that mj_step1 / mj_step2 reproduce (MuJoCo's RK4 is not split)
 _SPLIT = tuple(getattr(mujoco.mjtIntegrator, f"mjINT_{k}") for k in ("EULER", "IMPLICIT", "IMPLICITFAST"))
 
+# MuJoCo's C functions the compiled loop calls, in this order (model and data pointers first)
+_C_FUNCTIONS = (
+    ("mj_fwdPosition", ()),
+    ("mj_fwdVelocity", ()),
+    ("mj_checkPos", ()),
+    ("mj_checkVel", ()),
+    ("mj_forwardSkip", (ctypes.c_int, ctypes.c_int)),
+    ("mj_checkAcc", ()),
+    ("mj_compareFwdInv", ()),
+    ("mj_RungeKutta", (ctypes.c_int,)),
+    ("mj_step1", ()),
+    ("mj_step2", ()),
+    ("mj_sensorPos", ()),
+    ("mj_sensorVel", ()),
+    ("mj_energyPos", ()),
+    ("mj_energyVel", ()),
+)
+_c_functions_cache: list = []
+
+
+def mujoco_c_functions() -> tuple | None:
+    """``ctypes`` handles of the MuJoCo functions in ``_C_FUNCTIONS``, from the very library the
+    ``mujoco`` bindings loaded (opened with ``RTLD_NOLOAD``: never a second copy), or None when
+    it cannot be found."""
+    if not _c_functions_cache:
+        handles = None
+        folder = os.path.dirname(mujoco.__file__)
+        paths = sorted(
+            glob.glob(os.path.join(folder, "libmujoco.so*")) + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
+        )
+        for path in paths:
+            try:
+                lib = ctypes.CDLL(path, mode=getattr(os, "RTLD_NOLOAD", 0) | ctypes.RTLD_LOCAL)
+            except OSError:
+                continue
+            pointers = [ctypes.c_size_t, ctypes.c_size_t]  # const mjModel*, mjData*
+            handles = []
+            for name, extra in _C_FUNCTIONS:
+                fn = getattr(lib, name)
+                fn.argtypes, fn.restype = pointers + list(extra), None
+                handles.append(fn)
+            handles = tuple(handles)
+            break
+        _c_functions_cache.append(handles)
+    return _c_functions_cache[0]
+
+
+@numba.njit(cache=True, nogil=True)
+def _control_step(fns, m, ptrs, alive, frame_skip, split, fwdinv, energy, warnings, wids, totals, kernel, cur):
+    """One control step of every live simulation: ``frame_skip`` physics steps (the sequence of
+    the module docstring, the muscle kernel between MuJoCo's stages) and the closing forward.
+    ``fns``: :func:`mujoco_c_functions`; ``m``, ``ptrs``: the model's and the datas' addresses;
+    ``kernel``: the arguments of ``hill_kernels.tendon_step`` after ``S, W``. Returns the
+    kernel's current buffer index."""
+    fwd_pos, fwd_vel, check_pos, check_vel, forward_skip, check_acc, compare = fns[:7]
+    runge_kutta, step1, step2, sensor_pos, sensor_vel, energy_pos, energy_vel = fns[7:]
+    Ls, DLs, ctrls, tid, aid, S, W, dt, n_sub, method, flags, average, P, act = kernel
+    pop = ptrs.shape[0]
+    for _ in range(frame_skip):
+        if not alive.any():
+            break
+        if split:
+            for i in range(pop):
+                if alive[i]:
+                    step1(m, ptrs[i])
+        else:
+            for i in range(pop):
+                if alive[i]:
+                    fwd_pos(m, ptrs[i])
+                    fwd_vel(m, ptrs[i])
+        hk.tendon_step(Ls, DLs, ctrls, tid, aid, S, W, cur, dt, n_sub, method, flags, average, P, act)
+        for i in range(pop):
+            if alive[i]:
+                d = ptrs[i]
+                if split:
+                    step2(m, d)
+                else:  # mj_step without redoing the position and velocity stages
+                    check_pos(m, d)
+                    check_vel(m, d)
+                    forward_skip(m, d, _VEL, 1)
+                    check_acc(m, d)
+                    if fwdinv:
+                        compare(m, d)
+                    runge_kutta(m, d, 4)
+        cur = 1 - cur
+        hk.new_warnings(warnings, wids, totals, alive)
+    if alive.any():  # the env's closing forward
+        for i in range(pop):
+            if alive[i]:
+                fwd_pos(m, ptrs[i])
+                fwd_vel(m, ptrs[i])
+        hk.tendon_step(Ls, DLs, ctrls, tid, aid, S, W, cur, dt, n_sub, method, flags, average, P, act)
+        for i in range(pop):
+            if alive[i]:
+                d = ptrs[i]
+                sensor_pos(m, d)
+                sensor_vel(m, d)
+                if energy:
+                    energy_pos(m, d)
+                    energy_vel(m, d)
+                forward_skip(m, d, _VEL, 0)
+        hk.new_warnings(warnings, wids, totals, alive)
+    return cur
+
 
 class HillBatch:
     """Batched simulation of an env whose morphology has a batch kernel (the Hill muscle).
@@ -50,19 +168,26 @@ class HillBatch:
         env: a :class:`~myomorph.envs.MorphologyEnv` (or a wrapper of one) whose morphology
             has ``has_batch_kernel`` (a :class:`~myomorph.morphologies.hill.HillMuscle`).
         seed: the reset seed that fixes the initial state (when ``simulate`` gets none).
+        compiled: step with the compiled loop where it applies (module docstring); False
+            always takes the Python loop (the same numbers: tests compare the two).
 
     After ``simulate``, ``muscle_force`` (P, T + 1, n) and ``muscle_activation`` hold the
     kernel's ``force`` and ``activation`` outputs (F_MTU and a) at each recorded state, and the
     env is left at the initial state.
     """
 
-    def __init__(self, env, seed: int = 0) -> None:
+    def __init__(self, env, seed: int = 0, compiled: bool = True) -> None:
         env = getattr(env, "unwrapped", env)
         if not isinstance(env, MorphologyEnv) or not env.morphology.has_batch_kernel:
             raise TypeError(f"HillBatch needs a myomorph env whose morphology has a batch kernel (hill), got {env!r}")
         if env.timed_forces:
             raise ValueError("HillBatch: the env carries forces that act while stepping (HipForce); use EnvLoop")
         self.env, self.seed = env, seed
+        self._c_functions = mujoco_c_functions() if compiled else None
+        if self._c_functions is not None:  # the compiled loop drives the tendon kernel only
+            env.reset(seed=seed)
+            if env.morphology.batch_kernel([env.data]).tendon_step_args() is None:
+                self._c_functions = None
         self._bounds = StateBounds(env.model)
         self._datas: list[mujoco.MjData] = []
         self.muscle_force = np.zeros((0, 0, 0))
@@ -120,9 +245,20 @@ class HillBatch:
         out = kernel.outputs()
         force[:, 0], activation[:, 0] = out["force"], out["activation"]
         frame_skip = env.frame_skip
+        args = kernel.tendon_step_args() if self._c_functions is not None else None
+        if args is not None:
+            ptrs = np.array([d._address for d in datas], dtype=np.uint64)
+            fixed = (self._c_functions, model._address, ptrs, alive, frame_skip, split, fwdinv, energy)
         for t in range(steps):
             kernel.set_controls(controls[:, t])
-            for _ in range(frame_skip):
+            if args is not None:  # the same sequence as below, in one compiled call
+                if alive.any():
+                    kernel._cur = _control_step(*fixed, warnings, _WARNING_IDS, totals, args, kernel._cur)
+                    live = [d for d, ok in zip(datas, alive) if ok]
+                frame_skip_left = 0
+            else:
+                frame_skip_left = frame_skip
+            for _ in range(frame_skip_left):
                 if not live:
                     break
                 if split:
@@ -147,21 +283,22 @@ class HillBatch:
                 kernel.advance()
                 if hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
                     live = [d for d, ok in zip(datas, alive) if ok]
-            # the env's closing forward: forces of the new state, sensors, solver warm start
-            for d in live:
-                mujoco.mj_fwdPosition(model, d)
-                mujoco.mj_fwdVelocity(model, d)
-            if live:
-                kernel.forces()
-            for d in live:  # mj_forward without redoing the position and velocity stages
-                mujoco.mj_sensorPos(model, d)
-                mujoco.mj_sensorVel(model, d)
-                if energy:
-                    mujoco.mj_energyPos(model, d)
-                    mujoco.mj_energyVel(model, d)
-                mujoco.mj_forwardSkip(model, d, _VEL, 0)
-            if live and hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
-                live = [d for d, ok in zip(datas, alive) if ok]
+            if args is None:
+                # the env's closing forward: forces of the new state, sensors, solver warm start
+                for d in live:
+                    mujoco.mj_fwdPosition(model, d)
+                    mujoco.mj_fwdVelocity(model, d)
+                if live:
+                    kernel.forces()
+                for d in live:  # mj_forward without redoing the position and velocity stages
+                    mujoco.mj_sensorPos(model, d)
+                    mujoco.mj_sensorVel(model, d)
+                    if energy:
+                        mujoco.mj_energyPos(model, d)
+                        mujoco.mj_energyVel(model, d)
+                    mujoco.mj_forwardSkip(model, d, _VEL, 0)
+                if live and hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
+                    live = [d for d, ok in zip(datas, alive) if ok]
             for p, d in enumerate(datas):
                 qpos[p, t + 1], qvel[p, t + 1], sensordata[p, t + 1] = d.qpos, d.qvel, d.sensordata
             out = kernel.outputs()
@@ -174,8 +311,55 @@ class HillBatch:
         bad = ~(np.isfinite(qpos).all(axis=(1, 2)) & np.isfinite(qvel).all(axis=(1, 2)))
         return Trajectories(qpos, qvel, sensordata, ~alive | bad, env.dt)
 
+    @property
+    def compiled(self) -> bool:
+        """Whether ``simulate`` runs the compiled loop (which releases the GIL)."""
+        return self._c_functions is not None
+
     def close(self) -> None:
         """Nothing to release (kept for the simulator interface)."""
 
 
-__all__ = ["HillBatch"]
+class ThreadedHillBatch:
+    """A population split into one chunk per thread, each simulated by a :class:`HillBatch` of
+    its own env with the compiled loop (which releases the GIL, so the chunks run on the cores
+    at once, in one process); the same numbers as one :class:`HillBatch` of the whole population.
+
+    Args:
+        envs: one env per thread, built alike (e.g. ``make_env(**env_args)`` each).
+        seed: the reset seed.
+    """
+
+    def __init__(self, envs, seed: int = 0) -> None:
+        self._batches = [HillBatch(env, seed) for env in envs]
+        if not all(b.compiled for b in self._batches):
+            raise ValueError("ThreadedHillBatch needs the compiled loop (HillBatch.compiled); use ProcessPoolBatch")
+        self.env = self._batches[0].env
+        self.workers = len(self._batches)
+        self._pool = ThreadPoolExecutor(self.workers)
+        self.muscle_force = np.zeros((0, 0, 0))
+        self.muscle_activation = np.zeros((0, 0, 0))
+
+    def simulate(self, controls, initial: dict[str, np.ndarray] | None = None) -> Trajectories:
+        """As :meth:`HillBatch.simulate`, the chunks on threads."""
+        controls = np.asarray(controls, dtype=np.float64)
+        if controls.ndim != 3:
+            controls = self._batches[0]._check_controls(controls)  # raises, naming the shape
+        chunks = [c for c in np.array_split(controls, self.workers) if len(c)]
+        batches = self._batches[: len(chunks)]
+        parts = list(self._pool.map(lambda b, c: b.simulate(c, initial), batches, chunks))
+        self.muscle_force = np.concatenate([b.muscle_force for b in batches])
+        self.muscle_activation = np.concatenate([b.muscle_activation for b in batches])
+        return Trajectories(
+            np.concatenate([p.qpos for p in parts]),
+            np.concatenate([p.qvel for p in parts]),
+            np.concatenate([p.sensordata for p in parts]),
+            np.concatenate([p.diverged for p in parts]),
+            parts[0].dt,
+        )
+
+    def close(self) -> None:
+        self._pool.shutdown()
+
+
+__all__ = ["HillBatch", "ThreadedHillBatch", "mujoco_c_functions"]

@@ -302,6 +302,15 @@ class HillBatchKernel:
         """The physics step was taken: its end state becomes the current one."""
         self._cur = 1 - self._cur
 
+    def tendon_step_args(self) -> tuple | None:
+        """The arguments of :func:`tendon_step` after ``S, W``, less ``cur`` (for a compiled
+        caller that steps the batch itself: ``myomorph.envs.hill_batch``), or None for constant
+        lever arms."""
+        if self._lever:
+            return None
+        m = self._morph
+        return (self._Ls, self._DLs, self._ctrls, m._tid, m._aid, self._S, self._W, *self._cfg)
+
     def outputs(self) -> dict[str, np.ndarray]:
         """F_MTU and activation (P, n) at the current state (views: copy to keep)."""
         return {"force": self._W[3], "activation": self._W[5]}
