@@ -49,7 +49,7 @@ import numpy as np
 from myomorph.envs.base import MorphologyEnv
 from myomorph.envs.batch import Trajectories
 from myomorph.health import WATCHED_WARNINGS as _WARNING_IDS
-from myomorph.health import StateBounds
+from myomorph.health import MAX_VELOCITY, StateBounds
 from myomorph.morphologies import hill_kernels as hk
 
 _VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
@@ -161,6 +161,59 @@ def _control_step(fns, m, ptrs, alive, frame_skip, split, fwdinv, energy, warnin
     return cur
 
 
+@numba.njit(cache=True, nogil=True)
+def _simulate(
+    fns,
+    m,
+    ptrs,
+    alive,
+    frame_skip,
+    split,
+    fwdinv,
+    energy,
+    warnings,
+    wids,
+    totals,
+    kernel,
+    cur,
+    controls,
+    views,
+    out,
+    bounds,
+):
+    """Every control step of the batch in one compiled call (no Python, no GIL): hold the
+    controls, :func:`_control_step`, record the state (``views``: typed lists of each data's
+    qpos, qvel, sensordata; ``out``: qpos, qvel, sensordata, force, activation arrays), and
+    stop the rollouts that leave ``bounds`` (low, high, max |qvel|: ``StateBounds.bad``).
+    Returns the kernel's current buffer index."""
+    Qs, QVs, SDs = views
+    qpos, qvel, sensordata, force, activation = out
+    low, high, max_velocity = bounds
+    W = kernel[6]
+    pop, steps = controls.shape[0], controls.shape[1]
+    for t in range(steps):
+        W[0] = controls[:, t]
+        if alive.any():
+            cur = _control_step(
+                fns, m, ptrs, alive, frame_skip, split, fwdinv, energy, warnings, wids, totals, kernel, cur
+            )
+        for p in range(pop):
+            qpos[p, t + 1] = Qs[p]
+            qvel[p, t + 1] = QVs[p]
+            sensordata[p, t + 1] = SDs[p]
+        force[:, t + 1] = W[3]
+        activation[:, t + 1] = W[5]
+        for p in range(pop):  # the env's physical check: such a rollout stops here, as the env does
+            if alive[p]:
+                for k in range(qpos.shape[2]):
+                    if not (qpos[p, t + 1, k] >= low[k] and qpos[p, t + 1, k] <= high[k]):
+                        alive[p] = False
+                for k in range(qvel.shape[2]):
+                    if not abs(qvel[p, t + 1, k]) <= max_velocity:
+                        alive[p] = False
+    return cur
+
+
 class HillBatch:
     """Batched simulation of an env whose morphology has a batch kernel (the Hill muscle).
 
@@ -246,44 +299,43 @@ class HillBatch:
         force[:, 0], activation[:, 0] = out["force"], out["activation"]
         frame_skip = env.frame_skip
         args = kernel.tendon_step_args() if self._c_functions is not None else None
-        if args is not None:
+        if args is not None:  # the sequence of the loop below, in one compiled call
             ptrs = np.array([d._address for d in datas], dtype=np.uint64)
-            fixed = (self._c_functions, model._address, ptrs, alive, frame_skip, split, fwdinv, energy)
-        for t in range(steps):
-            kernel.set_controls(controls[:, t])
-            if args is not None:  # the same sequence as below, in one compiled call
-                if alive.any():
-                    kernel._cur = _control_step(*fixed, warnings, _WARNING_IDS, totals, args, kernel._cur)
-                    live = [d for d, ok in zip(datas, alive) if ok]
-                frame_skip_left = 0
-            else:
-                frame_skip_left = frame_skip
-            for _ in range(frame_skip_left):
-                if not live:
-                    break
-                if split:
-                    for d in live:
-                        mujoco.mj_step1(model, d)
-                    kernel.forces()
-                    for d in live:
-                        mujoco.mj_step2(model, d)
-                else:
-                    for d in live:
-                        mujoco.mj_fwdPosition(model, d)
-                        mujoco.mj_fwdVelocity(model, d)
-                    kernel.forces()
-                    for d in live:  # mj_step without redoing the position and velocity stages
-                        mujoco.mj_checkPos(model, d)
-                        mujoco.mj_checkVel(model, d)
-                        mujoco.mj_forwardSkip(model, d, _VEL, 1)
-                        mujoco.mj_checkAcc(model, d)
-                        if fwdinv:
-                            mujoco.mj_compareFwdInv(model, d)
-                        mujoco.mj_RungeKutta(model, d, 4)
-                kernel.advance()
-                if hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
-                    live = [d for d, ok in zip(datas, alive) if ok]
-            if args is None:
+            views = tuple(hk.typed_views([getattr(d, f) for d in datas]) for f in ("qpos", "qvel", "sensordata"))
+            bounds = (self._bounds.low, self._bounds.high, float(MAX_VELOCITY))
+            kernel._cur = _simulate(
+                *(self._c_functions, model._address, ptrs, alive, frame_skip, split, fwdinv, energy),
+                *(warnings, _WARNING_IDS, totals, args, kernel._cur, np.ascontiguousarray(controls)),
+                *(views, (qpos, qvel, sensordata, force, activation), bounds),
+            )
+        else:
+            for t in range(steps):
+                kernel.set_controls(controls[:, t])
+                for _ in range(frame_skip):
+                    if not live:
+                        break
+                    if split:
+                        for d in live:
+                            mujoco.mj_step1(model, d)
+                        kernel.forces()
+                        for d in live:
+                            mujoco.mj_step2(model, d)
+                    else:
+                        for d in live:
+                            mujoco.mj_fwdPosition(model, d)
+                            mujoco.mj_fwdVelocity(model, d)
+                        kernel.forces()
+                        for d in live:  # mj_step without redoing the position and velocity stages
+                            mujoco.mj_checkPos(model, d)
+                            mujoco.mj_checkVel(model, d)
+                            mujoco.mj_forwardSkip(model, d, _VEL, 1)
+                            mujoco.mj_checkAcc(model, d)
+                            if fwdinv:
+                                mujoco.mj_compareFwdInv(model, d)
+                            mujoco.mj_RungeKutta(model, d, 4)
+                    kernel.advance()
+                    if hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
+                        live = [d for d, ok in zip(datas, alive) if ok]
                 # the env's closing forward: forces of the new state, sensors, solver warm start
                 for d in live:
                     mujoco.mj_fwdPosition(model, d)
@@ -299,14 +351,14 @@ class HillBatch:
                     mujoco.mj_forwardSkip(model, d, _VEL, 0)
                 if live and hk.new_warnings(warnings, _WARNING_IDS, totals, alive):
                     live = [d for d, ok in zip(datas, alive) if ok]
-            for p, d in enumerate(datas):
-                qpos[p, t + 1], qvel[p, t + 1], sensordata[p, t + 1] = d.qpos, d.qvel, d.sensordata
-            out = kernel.outputs()
-            force[:, t + 1], activation[:, t + 1] = out["force"], out["activation"]
-            unhealthy = alive & self._bounds.bad(qpos[:, t + 1], qvel[:, t + 1])
-            if unhealthy.any():  # the env's physical check: such a rollout stops here, as the env does
-                alive &= ~unhealthy
-                live = [d for d, ok in zip(datas, alive) if ok]
+                for p, d in enumerate(datas):
+                    qpos[p, t + 1], qvel[p, t + 1], sensordata[p, t + 1] = d.qpos, d.qvel, d.sensordata
+                out = kernel.outputs()
+                force[:, t + 1], activation[:, t + 1] = out["force"], out["activation"]
+                unhealthy = alive & self._bounds.bad(qpos[:, t + 1], qvel[:, t + 1])
+                if unhealthy.any():  # the env's physical check: such a rollout stops here, as the env does
+                    alive &= ~unhealthy
+                    live = [d for d, ok in zip(datas, alive) if ok]
         self.muscle_force, self.muscle_activation = force, activation
         bad = ~(np.isfinite(qpos).all(axis=(1, 2)) & np.isfinite(qvel).all(axis=(1, 2)))
         return Trajectories(qpos, qvel, sensordata, ~alive | bad, env.dt)
