@@ -6,8 +6,9 @@ For the Hill-muscle and the torque FullBody (symmetric legs, the registered
 ``FullBodySquat-{muscle,torque}-v0``), in one run:
 
 * a generation: 36 squats of 0.9 s (c = 0.3 s knots from CMA-ES's first population) simulated
-  by the problem's batched simulator (``make_simulator``: the Hill batch kernel in a process
-  pool for the muscle, ``mujoco.rollout`` over threads for torque) and scored; rollouts/s, the
+  by the problem's batched simulator (``make_simulator``: the Hill batch's compiled loop over
+  threads for the muscle, ``mujoco.rollout`` over threads for torque; the measurement below
+  predates the compiled loop: the muscle then ran in a process pool) and scored; rollouts/s, the
   median over ``--rounds`` (after one warm-up generation that also compiles the kernels);
 * a CMA-ES run: ``--generations`` generations of 36 (the paper's 36 x 100), wall time. On a
   loaded machine pass fewer generations: the wall time is also extrapolated linearly to 100

@@ -13,6 +13,34 @@ run. The runs go generation by generation in turn (``cmaes.step`` on each one's 
 same results as ``cmaes.optimize``), so that load on a shared machine hits them alike; a run's
 wall time is the sum of its generations'. Targets (issue 4, issue 13): the Hill arm's full run
 under 30 s on a 2-core machine, at most 1.5x the torque run.
+
+Measured (issue 13) on the shared 2-core machine while the lead's study processes ran (load
+average 5.4-7.2, so both cores were busy with other work: absolute times are about twice a quiet
+machine's), ``python benchmarks/oc_speed.py --before``::
+
+    morphology        wall [s]  rollouts/s  physics steps/s  naive rollouts/s  speed-up  best cost  vs torque
+    muscle                62.6        57.5            51786              22.7      2.53     142.45       1.63
+    muscle (before)       69.1        52.1            46897              22.3      2.34     142.45       1.80
+    torque                38.4        93.9            84473              29.8      3.15     171.38       1.00
+
+The same best costs: the runs are bit-identical. New / before = 0.91 (1.10x faster); an earlier
+run with only the per-control-step compiled call gave 69.2 vs 73.4 s (0.94) and torque 37.8 s.
+From the earlier session's quiet-machine 36 s, the new simulator extrapolates to about 33 s: the
+< 30 s target is not shown, nor muscle <= 1.5x torque (1.63x here).
+
+Where a Hill physics step goes (one thread, per simulation and 1 ms physics step, loaded
+machine): MuJoCo's position stage 2.8 us, of which tendon wrapping (``mj_tendon``, 6 spatial
+tendons over 22 wraps) 1.5 us, four times per step (``mj_fwdPosition`` and RK4's three
+intermediate stages: ``mj_RungeKutta`` 11.4 us); the Hill kernel 4.4 us (6 muscles x 3 RK4
+substeps x 4 stages); the Python loop around MuJoCo's calls took 10-15 % before the compiled
+loop. By instruction counts (valgrind, one 18-rollout chunk): 192k per simulation step for the
+Hill arm (MuJoCo 117k, the numba kernel and libm about 50k, Python and bindings about 20k)
+against 148k for the torque arm's ``mujoco.rollout`` (MuJoCo 123k: the torque model carries the
+same tendons). The smooth-reaching model has no ball (``nbody`` 3) and no contacts (collision
+detection off), and its sensors are computed once per control step; what is left per physics
+step is the physics of the tendon-driven arm and the muscle ODE, which a bit-identical change
+cannot skip. With CPU time instead of wall time (``time.process_time``, 36 rollouts of
+CMA-like controls), the muscle batch costs 1.32x the torque batch on one core.
 """
 
 from __future__ import annotations
