@@ -33,6 +33,10 @@ passed to numba) and the muscle kernel in between: the same calls in the same or
 same numbers, without a Python call per MuJoCo function and simulation; it releases the GIL,
 so :class:`ThreadedHillBatch` runs chunks of a population on threads of one process. Without
 it (constant lever arms, or no library handle) the Python loop below runs the same sequence.
+One difference: a MuJoCo *error* (not a warning: divergence is a warning and is handled alike)
+inside the compiled loop meets MuJoCo's own handler, which prints it and ends the process
+(exit status 1), where the Python loop raises ``mujoco.FatalError``; ``HillBatch(...,
+compiled=False)`` keeps the exception.
 """
 
 from __future__ import annotations
