@@ -201,3 +201,19 @@ def test_threaded_batch_equals_one_batch():
             threaded.simulate(np.zeros((2, 5, 4)))
     finally:
         threaded.close()
+
+
+@pytest.mark.parametrize("task", ["ArmHillBallHit", "FullBodySquat"])
+def test_compiled_loop_on_registered_bodies_with_contacts(task):
+    """RK4 with contacts (the ball, the feet on the ground): the solver's warm start and the
+    skipped first position stage of each control step leave the numbers as the Python loop's."""
+    from myomorph.envs import make_env
+
+    env = make_env(task=task, morphology="muscle")
+    n = env.action_space.shape[0]
+    u = np.random.default_rng(4).uniform(0.0, 0.6, size=(3, 12, n))
+    fast, slow = HillBatch(env, seed=1), HillBatch(env, seed=1, compiled=False)
+    assert fast.compiled
+    assert_same(fast.simulate(u), slow.simulate(u))
+    if task == "FullBodySquat":
+        assert env.unwrapped.data.ncon > 0  # standing on the ground

@@ -118,14 +118,16 @@ def _control_step(fns, m, ptrs, alive, frame_skip, split, fwdinv, energy, warnin
     runge_kutta, step1, step2, sensor_pos, sensor_vel, energy_pos, energy_vel = fns[7:]
     Ls, DLs, ctrls, tid, aid, S, W, dt, n_sub, method, flags, average, P, act = kernel
     pop = ptrs.shape[0]
-    for _ in range(frame_skip):
+    for k in range(frame_skip):
         if not alive.any():
             break
         if split:
             for i in range(pop):
                 if alive[i]:
                     step1(m, ptrs[i])
-        else:
+        elif k > 0:  # the first physics step starts where a full forward left the data (the
+            # closing forward of the last control step, or the env's at the start): its
+            # position and velocity stages hold for this state, only controls changed since
             for i in range(pop):
                 if alive[i]:
                     fwd_pos(m, ptrs[i])
