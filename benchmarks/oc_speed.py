@@ -15,18 +15,20 @@ wall time is the sum of its generations'. Targets (issue 4, issue 13): the Hill 
 under 30 s on a 2-core machine, at most 1.5x the torque run.
 
 Measured (issue 13) on the shared 2-core machine while the lead's study processes ran (load
-average 5.4-7.2, so both cores were busy with other work: absolute times are about twice a quiet
+average 6.3-7.2, so both cores were busy with other work: absolute times are about twice a quiet
 machine's), ``python benchmarks/oc_speed.py --before``::
 
     morphology        wall [s]  rollouts/s  physics steps/s  naive rollouts/s  speed-up  best cost  vs torque
-    muscle                62.6        57.5            51786              22.7      2.53     142.45       1.63
-    muscle (before)       69.1        52.1            46897              22.3      2.34     142.45       1.80
-    torque                38.4        93.9            84473              29.8      3.15     171.38       1.00
+    muscle                60.7        59.3            53346              22.8      2.60     142.45       1.54
+    muscle (before)       69.1        52.1            46860              22.4      2.33     142.45       1.75
+    torque                39.4        91.3            82134              35.3      2.58     171.38       1.00
 
-The same best costs: the runs are bit-identical. New / before = 0.91 (1.10x faster); an earlier
-run with only the per-control-step compiled call gave 69.2 vs 73.4 s (0.94) and torque 37.8 s.
-From the earlier session's quiet-machine 36 s, the new simulator extrapolates to about 33 s: the
-< 30 s target is not shown, nor muscle <= 1.5x torque (1.63x here).
+The same best costs: the runs are bit-identical. New / before = 0.88 (1.14x faster); muscle /
+torque 1.54x (1.75x before). Earlier runs of the same command, as the compiled loop grew: only
+the physics steps of a control step compiled, 69.2 s vs 73.4 s before (0.94), torque 37.8 s; the
+whole ``simulate`` compiled, 62.6 s vs 69.1 s (0.91), torque 38.4 s. From the earlier session's
+quiet-machine 36 s, the new simulator extrapolates to about 32 s (36 x 0.88): the < 30 s target
+is not shown, nor muscle <= 1.5x torque (1.54x here).
 
 Where a Hill physics step goes (one thread, per simulation and 1 ms physics step, loaded
 machine): MuJoCo's position stage 2.8 us, of which tendon wrapping (``mj_tendon``, 6 spatial
