@@ -1,18 +1,54 @@
 """Speed of open-loop optimal control: one full CMA-ES run on the Hill arm and on the torque arm.
 
-    python benchmarks/oc_speed.py [--generations 100] [--workers 2]
+    python benchmarks/oc_speed.py [--generations 100] [--workers 2] [--before]
 
 For each morphology on ArmHill smooth point-reaching (0.9 s, c = 0.3 s, population 36): the wall
-time of the CMA-ES run with the batched simulator myomorph picks (``mujoco.rollout`` over threads
-for the torque arm, the Hill muscle's vectorised batch over threads for the muscle arm), its
-rollouts/s and physics steps/s, and the rollouts/s of the naive sequential loop (``env.step``,
-one rollout after another) measured on one generation in the same run, with the speed-up.
-Target (issue 4): the Hill arm's full run under 30 s on a 2-core machine.
+time of the CMA-ES run with the batched simulator myomorph picks (``make_simulator``:
+``mujoco.rollout`` over threads for the torque arm; for the Hill muscle its compiled batch loop
+over threads, :class:`~myomorph.envs.hill_batch.ThreadedHillBatch`), its rollouts/s and physics
+steps/s, and the rollouts/s of the naive sequential loop (``env.step``, one rollout after
+another) measured on one generation in the same run, with the speed-up. ``--before`` adds the
+Hill arm's previous simulator (the Python loop of ``HillBatch`` in a process pool) as a third
+run. The runs go generation by generation in turn (``cmaes.step`` on each one's own state, the
+same results as ``cmaes.optimize``), so that load on a shared machine hits them alike; a run's
+wall time is the sum of its generations'. Targets (issue 4, issue 13): the Hill arm's full run
+under 30 s on a 2-core machine, at most 1.5x the torque run.
+
+Measured (issue 13) on the shared 2-core machine while the lead's study processes ran (load
+average 6.3-7.2, so both cores were busy with other work: absolute times are about twice a quiet
+machine's), ``python benchmarks/oc_speed.py --before``::
+
+    morphology        wall [s]  rollouts/s  physics steps/s  naive rollouts/s  speed-up  best cost  vs torque
+    muscle                60.7        59.3            53346              22.8      2.60     142.45       1.54
+    muscle (before)       69.1        52.1            46860              22.4      2.33     142.45       1.75
+    torque                39.4        91.3            82134              35.3      2.58     171.38       1.00
+
+The same best costs: the runs are bit-identical. New / before = 0.88 (1.14x faster); muscle /
+torque 1.54x (1.75x before). Earlier runs of the same command, as the compiled loop grew: only
+the physics steps of a control step compiled, 69.2 s vs 73.4 s before (0.94), torque 37.8 s; the
+whole ``simulate`` compiled, 62.6 s vs 69.1 s (0.91), torque 38.4 s. From the earlier session's
+quiet-machine 36 s, the new simulator extrapolates to about 32 s (36 x 0.88): the < 30 s target
+is not shown, nor muscle <= 1.5x torque (1.54x here).
+
+Where a Hill physics step goes (one thread, per simulation and 1 ms physics step, loaded
+machine): MuJoCo's position stage 2.8 us, of which tendon wrapping (``mj_tendon``, 6 spatial
+tendons over 22 wraps) 1.5 us, four times per step (``mj_fwdPosition`` and RK4's three
+intermediate stages: ``mj_RungeKutta`` 11.4 us); the Hill kernel 4.4 us (6 muscles x 3 RK4
+substeps x 4 stages); the Python loop around MuJoCo's calls took 10-15 % before the compiled
+loop. By instruction counts (valgrind, one 18-rollout chunk): 192k per simulation step for the
+Hill arm (MuJoCo 117k, the numba kernel and libm about 50k, Python and bindings about 20k)
+against 148k for the torque arm's ``mujoco.rollout`` (MuJoCo 123k: the torque model carries the
+same tendons). The smooth-reaching model has no ball (``nbody`` 3) and no contacts (collision
+detection off), and its sensors are computed once per control step; what is left per physics
+step is the physics of the tendon-driven arm and the muscle ODE, which a bit-identical change
+cannot skip. With CPU time instead of wall time (``time.process_time``, 36 rollouts of
+CMA-like controls), the muscle batch costs 1.32x the torque batch on one core.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import time
 
@@ -20,9 +56,10 @@ import mujoco
 import numpy as np
 
 from myomorph.envs import make_env
+from myomorph.envs.batch import EnvLoop, ProcessPoolBatch
 from myomorph.optim import cmaes
+from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem
-from myomorph.envs.batch import EnvLoop
 
 
 def main() -> None:
@@ -30,32 +67,46 @@ def main() -> None:
     parser.add_argument("--generations", type=int, default=100)
     parser.add_argument("--popsize", type=int, default=36)
     parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
+    parser.add_argument("--before", action="store_true", help="also run the previous Hill simulator")
     args = parser.parse_args()
     print(
         f"oc_speed: ArmHillSmoothReach, {args.popsize} x {args.generations}, 0.9 s, c = 0.3 s; "
-        f"mujoco {mujoco.__version__}, {platform.machine()}"
+        f"mujoco {mujoco.__version__}, {platform.machine()}; load average {os.getloadavg()[0]:.1f} "
+        f"on {os.cpu_count()} cores"
     )
+    runs = {"muscle": "muscle", "torque": "torque"}
+    if args.before:
+        runs = {"muscle": "muscle", "muscle (before)": "muscle", "torque": "torque"}
+    problems, states = {}, {}
+    for name, morph in runs.items():
+        env_args = {"task": "ArmHillSmoothReach", "morphology": morph}
+        problems[name] = ControlProblem(env_args, duration=0.9, c=0.3, workers=args.workers)
+        if name == "muscle (before)":
+            problems[name].close()
+            problems[name].simulator = ProcessPoolBatch(env_args, problems[name].seed, args.workers, compiled=False)
+        problems[name].simulator.simulate(problems[name].param.controls(np.full((2, problems[name].dim), 0.5)))
+        states[name] = cmaes.start(problems[name].dim, OCConfig.x0, OCConfig.sigma, args.popsize, seed=1)
+    for _ in range(args.generations):
+        for name in runs:
+            cmaes.step(states[name], problems[name])
     print(
-        f"{'morphology':10s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
-        f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s}"
+        f"{'morphology':16s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
+        f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s} {'vs torque':>10s}"
     )
-    for morph in ("muscle", "torque"):
-        args_env = {"task": "ArmHillSmoothReach", "morphology": morph}
-        problem = ControlProblem(args_env, duration=0.9, c=0.3, workers=args.workers)
+    walls = {name: state.wall_time for name, state in states.items()}
+    for name, state in states.items():
+        problem = problems[name]
         steps_per_rollout = problem.param.steps * problem.env.frame_skip
-        start = time.perf_counter()
-        state = cmaes.optimize(problem, generations=args.generations, popsize=args.popsize, seed=1)
-        wall = time.perf_counter() - start
-        rate = state.evaluations / wall
-        naive = EnvLoop(make_env(**args_env), seed=0)
+        rate = state.evaluations / walls[name]
+        naive = EnvLoop(make_env(**problem.env_args), seed=0)
         x = np.random.default_rng(0).uniform(0, 1, size=(args.popsize, problem.dim))
         start = time.perf_counter()
         naive.simulate(problem.param.controls(x))
         naive_rate = args.popsize / (time.perf_counter() - start)
         problem.close()
         print(
-            f"{morph:10s} {wall:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
-            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f}"
+            f"{name:16s} {walls[name]:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
+            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f} {walls[name] / walls['torque']:10.2f}"
         )
 
 
