@@ -301,3 +301,8 @@ def test_squat_force_figure_from_saved_files(tmp_path):
     assert out.exists() and out.stat().st_size > 10_000
     with pytest.raises(FileNotFoundError):
         plot_sweep(tmp_path / "muscle_0")  # a run directory, not a sweep
+    # the Fig. 7-style cost-over-time figure (which reproduce draws for every MPC sweep) takes
+    # the list-valued hip force as a panel axis
+    from myomorph.report.mpc import plot_sweep as plot_cost_over_time
+
+    assert plot_cost_over_time(tmp_path, tmp_path / "cost.png").stat().st_size > 10_000

@@ -26,7 +26,8 @@ def plot_sweep(sweep_dir, out=None, by: str = "morphology") -> Path:
         cell = json.loads((run / "config.json").read_text())["cell"]
         data = np.load(run / "mpc_trajectory.npz")
         dt = float(data["dt"])
-        panel = tuple((k, v) for k, v in cell.items() if k != by)
+        # list-valued axes (a hip force vector) become tuples, so a panel is a dict key
+        panel = tuple((k, tuple(v) if isinstance(v, list) else v) for k, v in cell.items() if k != by)
         groups[panel][str(cell.get(by, "run"))].append(data["cost_over_time"])
     if not groups:
         raise FileNotFoundError(f"no MPC run in {sweep_dir} has mpc_trajectory.npz")
