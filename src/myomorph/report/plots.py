@@ -119,7 +119,16 @@ def learning_curves(
     nrows = math.ceil(len(panel_keys) / ncols)
     fig = Figure(figsize=(max(4.4 * ncols, 6.0), 3.4 * nrows + 0.9), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True).ravel()
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True).ravel()
+    # Panels share their y axis, except across values of the first of several panel axes (a
+    # task per row: a squat's cost and a jump's height have different scales).
+    first_of_group: dict = {}
+    for ax, key in zip(axes, panel_keys):
+        group = key[0] if len(panels) > 1 else None
+        if group in first_of_group:
+            ax.sharey(first_of_group[group])
+        else:
+            first_of_group[group] = ax
     n_done, bands, positive = [], [], []
     for ax, key in zip(axes, panel_keys):
         where = dict(zip(panels, key))
@@ -163,8 +172,9 @@ def learning_curves(
             low = np.where(low > floor, low, floor / 10)
         ax.fill_between(grid, low, high, color=colour, alpha=0.2, lw=0)
     if logy:
-        axes[0].set_yscale("log")
-        axes[0].set_ylim(bottom=floor)
+        for ax in axes[: len(panel_keys)]:
+            ax.set_yscale("log")
+            ax.set_ylim(bottom=floor)
     fig.suptitle(
         f"{sweep.name}: {metric}\n{STATISTICS[statistic]} over {_seed_counts(n_done)} (n per line in legend)",
         fontsize=11,
