@@ -197,3 +197,13 @@ def test_run_ids_change_with_the_bodys_defaults(monkeypatch):
     after = {r.run_id for r in load_spec("main_smooth_reach").expand()}
     changed = before ^ after
     assert changed and all(rid.startswith("torque") for rid in changed)
+
+
+def test_run_id_labels_keep_the_sign_of_negative_values():
+    def label(cell):
+        return run_id("mpc", {"x": 1}, 1, cell).rsplit("-", 1)[0]
+
+    assert label({"hip_force": [600.0, 0.0, 0.0]}) == "600.0-0.0-0.0_s1"  # as before
+    assert label({"hip_force": [-600.0, 0.0, 0.0]}) == "m600.0-0.0-0.0_s1"  # was "600.0-0.0-0.0_s1"
+    assert label({"sigma": -0.5, "morphology": "muscle"}) == "m0.5_muscle_s1"
+    assert label({"task_kwargs": {"w_jerk": 1e-6}}) == "w-jerk-1e-06_s1"  # tables as before

@@ -218,9 +218,19 @@ def run_id(learner: str, config: dict, seed: int, cell: dict | None = None, body
     """``<cell values>_s<seed>-<10 hex of sha256(learner, config, seed[, body defaults])>``."""
     key = {"learner": learner, "config": config, "seed": seed, **({"body": body} if body else {})}
     digest = hashlib.sha256(canonical_json(key).encode()).hexdigest()[:10]
-    parts = [re.sub(r"[^A-Za-z0-9.+-]+", "-", str(v)).strip("-") for v in (cell or {}).values()]
+    parts = [_label(v) for v in (cell or {}).values()]
     prefix = "_".join([p for p in parts if p] + [f"s{seed}"])[:80]
     return f"{prefix}-{digest}"
+
+
+def _label(value: Any) -> str:
+    """A cell value in a run id: lists joined by "-", a negative number as "m<magnitude>" (a
+    "-" sign would read as a separator: -600 and 600 got the same label before)."""
+    if isinstance(value, (list, tuple)):
+        return "-".join(_label(v) for v in value)
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and value < 0:
+        return "m" + _label(-value)
+    return re.sub(r"[^A-Za-z0-9.+-]+", "-", str(value)).strip("-")
 
 
 def _err(spec_or_source: Spec | str, where: str, problem: str) -> SpecError:
