@@ -28,3 +28,19 @@ class Trajectories:
 
     def __len__(self) -> int:
         return self.qpos.shape[0]
+
+    def rollout(self, i: int) -> Trajectories:
+        """Rollout ``i``, as a batch of one (views of the arrays)."""
+        pick = slice(i, i + 1)
+        return Trajectories(self.qpos[pick], self.qvel[pick], self.sensordata[pick], self.diverged[pick], self.dt)
+
+    @staticmethod
+    def concatenate(parts: list[Trajectories]) -> Trajectories:
+        """The rollouts of ``parts`` (batches of the same model and step) as one batch, in order."""
+        return Trajectories(
+            np.concatenate([p.qpos for p in parts]),
+            np.concatenate([p.qvel for p in parts]),
+            np.concatenate([p.sensordata for p in parts]),
+            np.concatenate([p.diverged for p in parts]),
+            parts[0].dt,
+        )

@@ -224,13 +224,7 @@ class ProcessPoolBatch:
                 _simulate_chunk, [self.env_args] * n, [self.seed] * n, chunks, [initial] * n, [self.compiled] * n
             )
         )
-        return Trajectories(
-            np.concatenate([p.qpos for p in parts]),
-            np.concatenate([p.qvel for p in parts]),
-            np.concatenate([p.sensordata for p in parts]),
-            np.concatenate([p.diverged for p in parts]),
-            parts[0].dt,
-        )
+        return Trajectories.concatenate(parts)
 
     def close(self) -> None:
         self._pool.shutdown()

@@ -408,13 +408,7 @@ class ThreadedHillBatch:
         parts = list(self._pool.map(lambda b, c: b.simulate(c, initial), batches, chunks))
         self.muscle_force = np.concatenate([b.muscle_force for b in batches])
         self.muscle_activation = np.concatenate([b.muscle_activation for b in batches])
-        return Trajectories(
-            np.concatenate([p.qpos for p in parts]),
-            np.concatenate([p.qvel for p in parts]),
-            np.concatenate([p.sensordata for p in parts]),
-            np.concatenate([p.diverged for p in parts]),
-            parts[0].dt,
-        )
+        return Trajectories.concatenate(parts)
 
     def close(self) -> None:
         self._pool.shutdown()

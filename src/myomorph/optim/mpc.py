@@ -75,12 +75,6 @@ def _join(prefix: Trajectories, predicted: Trajectories) -> Trajectories:
     )
 
 
-def _rollout(traj: Trajectories, i: int) -> Trajectories:
-    """Rollout ``i`` of a batch, as a batch of one."""
-    pick = slice(i, i + 1)
-    return Trajectories(traj.qpos[pick], traj.qvel[pick], traj.sensordata[pick], traj.diverged[pick], traj.dt)
-
-
 TAILS = ("plan", "none")
 #: BOBYQA's initial step (rhobeg) in normalised correction units.
 INITIAL_STEP = 0.05
@@ -133,7 +127,7 @@ def _solve_window(
         pred = predictor.simulate(np.stack([controls_of(d) for d in deltas]), initial)
         values = []
         for i in range(len(deltas)):
-            one = _join(prefix, _rollout(pred, i))
+            one = _join(prefix, pred.rollout(i))
             value = float(np.asarray(cost(one)[0])[0])
             values.append(divergence_penalty if pred.diverged[i] or not np.isfinite(value) else value)
         return values
