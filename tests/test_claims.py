@@ -4,6 +4,8 @@ import dataclasses
 import itertools
 import json
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -374,3 +376,34 @@ def test_reproduce_generates_and_runs_the_fmax_torque_sweep(tmp_path, monkeypatc
     status = reproduce_mod.run_follow_ups("fig12_hopping_fmax", unfinished, tmp_path / "u")
     assert calls == [] and "not generated" in status["fig12_hopping_fmax-quick_torque"]
     assert reproduce_mod.run_follow_ups("fig3_oc", sweep, tmp_path) == {}
+
+
+def test_reproduce_publishes_the_page_with_small_copies_of_its_figures(tmp_path):
+    from PIL import Image
+
+    from myomorph.experiments.claims import Claim
+
+    claim = Claim(
+        claim="Toy: the sphere is easier than Rosenbrock",
+        spec="toy",
+        metric="best_cost",
+        kind="less",
+        a={"function": "sphere"},
+        b=({"function": "rosenbrock"},),
+    )
+    out, docs = tmp_path / "out", tmp_path / "docs"
+    page = reproduce_mod.reproduce(
+        out, "quick", specs=["toy"], backend="serial", claims=(claim,), publish=docs, preface="Made in a test."
+    )
+    published = (docs / "results.md").read_text()
+    assert "Made in a test." in published and "Toy: the sphere" in published
+    links = re.findall(r"\]\(([^)]+)\)", published)
+    assert links and all(link.startswith("results/toy_") for link in links)
+    for link in links:  # every link of the published page resolves, to a small PNG
+        with Image.open(docs / link) as img:
+            assert img.width <= reproduce_mod.PUBLISHED_WIDTH
+    assert set(Path(link).name for link in links) == {p.name for p in (docs / "results").glob("*.png")}
+    # the output root's page still links the sweep's own report and full-size figures
+    own = page.read_text()
+    assert "toy-quick/report/report.md" in own
+    assert own.split("## Claims")[1] != published.split("## Claims")[1]

@@ -79,6 +79,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             workers=args.workers,
             address=args.address,
             run=not args.report_only,
+            publish=args.publish,
+            preface=Path(args.preface).read_text() if args.preface else "",
         )
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -153,6 +155,13 @@ def add_cli(subparsers) -> None:
     rp.add_argument(
         "--report-only", action="store_true", help="compute nothing: report the sweeps in DIR and evaluate the claims"
     )
+    rp.add_argument(
+        "--publish",
+        default=None,
+        metavar="DOCS",
+        help="also write DOCS/results.md, the page with small copies of the figures in DOCS/results/",
+    )
+    rp.add_argument("--preface", default=None, metavar="FILE", help="markdown to put under the published page's title")
     rp.set_defaults(func=_cmd_reproduce)
 
 

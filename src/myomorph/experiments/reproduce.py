@@ -103,6 +103,8 @@ def reproduce(
     address: str | None = None,
     claims: tuple[Claim, ...] = CLAIMS,
     run: bool = True,
+    publish: str | Path | None = None,
+    preface: str = "",
     log=None,
 ) -> Path:
     """Run the study specs at ``budget`` into ``out``, report them, write the claims page.
@@ -115,6 +117,9 @@ def reproduce(
         backend, workers, address: as for ``myomorph run``.
         claims: the claims to check.
         run: False only reports and evaluates (nothing is computed).
+        publish: also write ``publish/results.md``, the same page with small copies of the
+            figures in ``publish/results/`` (for a repository's docs, e.g. ``docs``).
+        preface: markdown put under the page's title (what was run, what is missing).
 
     Returns:
         The page's path, ``out/reproduce-<budget>.md``.
@@ -159,8 +164,39 @@ def reproduce(
             except (FileNotFoundError, ValueError) as exc:
                 log(f"{name}: no report ({exc})")
     results = [evaluate(c, out / load_spec(c.spec).sweep_name(budget=budget), budget) for c in claims]
+    figures = {name: sorted(pages[name].parent.glob("*.png")) for name in pages}
+    missing = sorted(set(names) - set(pages))
+    pending = sorted(g for g in generated if g not in pages)
     page = out / f"reproduce-{budget}.md"
-    link = lambda name: str(pages[name].relative_to(out)) if name in pages else None  # noqa: E731
+    page.write_text(
+        _page(
+            budget,
+            results,
+            status,
+            missing=missing,
+            pending=pending,
+            reports={name: str(p.relative_to(out)) for name, p in pages.items()},
+            figures={name: [str(f.relative_to(out)) for f in figs] for name, figs in figures.items()},
+        )
+    )
+    if publish is not None:
+        _publish(Path(publish), budget, results, status, figures, preface, missing=missing, pending=pending)
+    return page
+
+
+def _page(
+    budget: str,
+    results: list,
+    status: dict[str, str],
+    *,
+    missing: list[str],
+    pending: list[str],
+    reports: dict[str, str],
+    figures: dict[str, list[str]],
+    preface: str = "",
+) -> str:
+    """The claims page: title, how it was made, ``preface``, the claims table (each study linked
+    to ``reports[name]``), then one line per study with links to its ``figures``."""
     lines = [
         f"# Reproduction at the `{budget}` budget",
         "",
@@ -171,27 +207,66 @@ def reproduce(
         "exact rank test); RL rows whose runs never solve the task say "
         '"inconclusive (budget)".',
         "",
-        "## Claims",
-        "",
     ]
-    lines += claims_table(results, link)
+    if preface:
+        lines += [preface.strip(), ""]
+    lines += ["## Claims", ""]
+    lines += claims_table(results, reports.get)
     lines += ["", "## Studies", ""]
-    for name in sorted(pages):
-        figures = sorted(p.name for p in pages[name].parent.glob("*.png"))
-        figs = ", ".join(f"[{f}]({pages[name].parent.relative_to(out) / f})" for f in figures)
-        lines.append(
-            f"- [{name}]({link(name)}): {status.get(name, 'reported')}" + (f"; figures: {figs}" if figs else "")
-        )
-    missing = sorted(set(names) - set(pages))
+    for name in sorted(figures):
+        figs = ", ".join(f"[{Path(f).name}]({f})" for f in figures[name])
+        study = f"[{name}]({reports[name]})" if name in reports else name
+        lines.append(f"- {study}: {status.get(name, 'reported')}" + (f"; figures: {figs}" if figs else ""))
     if missing:
         lines += ["", "Not reported (no finished sweep): " + ", ".join(missing)]
-    pending = sorted(g for g in generated if g not in pages)
     if pending:
         lines += [
             "",
             "Generated sweeps not run yet: " + "; ".join(f"{g}: {status.get(g, 'no sweep')}" for g in pending),
         ]
-    page.write_text("\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
+
+
+#: The width (pixels) of a published figure: small PNGs for a repository's docs.
+PUBLISHED_WIDTH = 900
+
+
+def _publish(
+    dest: Path,
+    budget: str,
+    results: list,
+    status: dict[str, str],
+    figures: dict[str, list[Path]],
+    preface: str,
+    *,
+    missing: list[str],
+    pending: list[str],
+) -> Path:
+    """Write ``dest/results.md`` (the claims page) with every study's figures copied, scaled to
+    at most :data:`PUBLISHED_WIDTH` pixels wide, to ``dest/results/<study>_<figure>.png``; the
+    page links only those copies (a sweep's own report stays in the output root)."""
+    from PIL import Image
+
+    assets = dest / "results"
+    assets.mkdir(parents=True, exist_ok=True)
+    published: dict[str, list[str]] = {}
+    for name, figs in figures.items():
+        published[name] = []
+        for fig in figs:
+            target = assets / f"{name}_{fig.name}"
+            with Image.open(fig) as img:
+                if img.width > PUBLISHED_WIDTH:
+                    img = img.resize((PUBLISHED_WIDTH, round(img.height * PUBLISHED_WIDTH / img.width)), Image.LANCZOS)
+                img.save(target, optimize=True)
+            published[name].append(f"results/{target.name}")
+    # a study's link in the table: its first IQM figure (else its first figure)
+    main = {n: next((f for f in fs if "_iqm" in f), fs[0]) for n, fs in published.items() if fs}
+    page = dest / "results.md"
+    page.write_text(
+        _page(
+            budget, results, status, missing=missing, pending=pending, reports=main, figures=published, preface=preface
+        )
+    )
     return page
 
 
