@@ -1,5 +1,5 @@
 """``myomorph mpc-curves``, ``squat-force``, ``robustness``, ``forces``, ``hop-traces``, ``muscle-curves`` and
-``hpo-report``: figures of finished sweeps and saved files (read only)."""
+``hpo-report``, ``rl-solve``: figures of finished sweeps and saved files (read only)."""
 
 from __future__ import annotations
 
@@ -62,6 +62,17 @@ def _hop_traces(args) -> int:
     return 0
 
 
+def _rl_solve(args) -> int:
+    from myomorph.report.rl_solve import solve_table
+
+    try:
+        print("\n".join(solve_table(args.sweep_dir, args.distance)))
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"error: {exc}")
+        return 2
+    return 0
+
+
 def add_cli(subparsers) -> None:
     """Add the figure commands of this module to the main CLI."""
     p = subparsers.add_parser("mpc-curves", help="cost over time of an MPC sweep's runs (Fig. 7 style)")
@@ -112,3 +123,12 @@ def add_cli(subparsers) -> None:
     p.add_argument("files", nargs="+", help="<run>_trace.npz files")
     p.add_argument("--out", required=True, help="PNG path")
     p.set_defaults(func=_hop_traces)
+
+    p = subparsers.add_parser(
+        "rl-solve", help="when each reaching run of a sweep first got its hand within a distance of the goal"
+    )
+    p.add_argument("sweep_dir", help="a sweep of reaching runs (or one run's directory)")
+    p.add_argument(
+        "--distance", type=float, default=0.02, help="solved below this mean final distance (m, default 0.02)"
+    )
+    p.set_defaults(func=_rl_solve)

@@ -1,0 +1,65 @@
+"""When does an RL run solve its reaching task? (issue 9: "show that MPO solves precise reaching")
+
+A reaching run counts as solved at the first test epoch whose mean final hand-goal distance
+(metrics column ``test_final_distance_mean``, m) is under a threshold (2 cm by default, the claims
+ledger's ``solved_distance``). For each run of a sweep this prints that epoch's env steps,
+updates and training wall time (metrics column ``time``, summed over resumes), and the run's last
+epoch::
+
+    myomorph rl-solve runs/rl_precise_solve-medium [--distance 0.02]
+
+Wall times are those of the machine that ran the sweep, under whatever else it ran.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from myomorph.report.load import RunData, load_sweep
+
+#: The metrics column of the mean final hand-goal distance of the test episodes (m).
+DISTANCE = "test_final_distance_mean"
+
+
+@dataclass(frozen=True)
+class Epoch:
+    """One logged test epoch of a run: env steps, updates, training wall time (s), distance (m)."""
+
+    step: int
+    updates: int
+    time: float
+    distance: float
+
+
+def _epochs(run: RunData) -> list[Epoch]:
+    cols = [run.column(name) for name in ("step", "updates", "time", DISTANCE)]
+    if any(c is None for c in cols):
+        return []
+    return [Epoch(int(s), int(u), float(t), float(d)) for s, u, t, d in zip(*cols) if np.isfinite(d) and np.isfinite(u)]
+
+
+def first_solved(run: RunData, distance: float = 0.02) -> Epoch | None:
+    """The first test epoch of ``run`` whose mean final distance is under ``distance`` (or None)."""
+    if distance <= 0:
+        raise ValueError(f"distance must be positive (m), got {distance!r}")
+    return next((e for e in _epochs(run) if e.distance < distance), None)
+
+
+def solve_table(sweep_dir: str | Path, distance: float = 0.02) -> list[str]:
+    """Markdown rows, one per run of the sweep: when it first solved the task, and its last epoch."""
+    sweep = load_sweep(Path(sweep_dir))
+    lines = [
+        f"| run | status | first epoch under {distance * 100:g} cm: steps, updates, wall time | last epoch: steps, updates, distance |",
+        "|---|---|---|---|",
+    ]
+    for run in sweep.runs:
+        epochs = _epochs(run)
+        last = epochs[-1] if epochs else None
+        hit = first_solved(run, distance)
+        first = f"{hit.step:,}, {hit.updates:,}, {hit.time / 60:.1f} min" if hit else "not solved"
+        end = f"{last.step:,}, {last.updates:,}, {last.distance * 100:.2f} cm" if last else "no test epochs"
+        lines.append(f"| {run.run_id} | {run.status} | {first} | {end} |")
+    return lines
