@@ -243,7 +243,7 @@ def _publish(
     pending: list[str],
 ) -> Path:
     """Write ``dest/results.md`` (the claims page) with every study's figures copied, scaled to
-    at most :data:`PUBLISHED_WIDTH` pixels wide, to ``dest/results/<study>_<figure>.png``; the
+    at most :data:`PUBLISHED_WIDTH` pixels wide and to 256 colours, to ``dest/results/<study>_<figure>.png``; the
     page links only those copies (a sweep's own report stays in the output root)."""
     from PIL import Image
 
@@ -257,7 +257,8 @@ def _publish(
             with Image.open(fig) as img:
                 if img.width > PUBLISHED_WIDTH:
                     img = img.resize((PUBLISHED_WIDTH, round(img.height * PUBLISHED_WIDTH / img.width)), Image.LANCZOS)
-                img.save(target, optimize=True)
+                # an adaptive 256-colour palette: a third of the bytes for line plots
+                img.convert("RGB").quantize(256).save(target, optimize=True)
             published[name].append(f"results/{target.name}")
     # a study's link in the table: its first IQM figure (else its first figure)
     main = {n: next((f for f in fs if "_iqm" in f), fs[0]) for n, fs in published.items() if fs}
