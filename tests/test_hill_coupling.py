@@ -205,6 +205,53 @@ def test_kernel_equals_myomorph_muscles_step():
         np.testing.assert_array_equal(W[6], F)  # average = 0: the force at the start
 
 
+def test_kernel_average_force_equals_a_numpy_integrator_over_fast_derivatives():
+    """The kernel (stage by stage over the batch, its own inlined point function) against a
+    second implementation: NumPy arithmetic around ``fast.derivatives`` (the reference point
+    function), the same operations in the same order, so the same numbers bit for bit; also
+    the step-averaged force (``average = 1``) and the start values of every method."""
+    from myomorph.muscles.fast import derivatives
+
+    P = stack_params([mus01(), mus01(F_max=700.0, l_opt=0.06, l_SEE0=0.2, dF_SEE0=280.0)])
+    act = ActivationParams()
+    rng = np.random.default_rng(1)
+    m, dt = 300, 1e-3
+    L, DL = rng.uniform(0.2, 0.32, (m, 2)), rng.uniform(-1, 1, (m, 2))
+    G, X, U = rng.uniform(0, 1, (m, 2)), rng.uniform(0.05, 0.12, (m, 2)), rng.uniform(0, 1, (m, 2))
+
+    def point(l, g, x):
+        return derivatives(l, DL, g, x, U, P, act)
+
+    for code, n_sub in ((1, 3), (0, 5), (1, 1)):
+        h = dt / n_sub
+        g, x, fsum = G.copy(), X.copy(), np.zeros_like(G)
+        for k in range(n_sub):
+            k1g, k1x, F = point(L + DL * (k * h), g, x)
+            if k == 0:
+                v0, F0 = k1x, F
+            if code == 0:
+                g, x, fsum = g + h * k1g, x + h * k1x, fsum + F
+            else:
+                lm, le = L + DL * ((k + 0.5) * h), L + DL * ((k + 1.0) * h)
+                k2g, k2x, F2 = point(lm, g + 0.5 * h * k1g, x + 0.5 * h * k1x)
+                k3g, k3x, F3 = point(lm, g + 0.5 * h * k2g, x + 0.5 * h * k2x)
+                k4g, k4x, F4 = point(le, g + h * k3g, x + h * k3x)
+                fsum = fsum + (F + 2.0 * F2 + 2.0 * F3 + F4) / 6.0
+                g = g + h / 6.0 * (k1g + 2.0 * k2g + 2.0 * k3g + k4g)
+                x = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+            g = np.clip(g, act.gamma_min, act.gamma_max)
+        S, W = np.zeros((2, 2, m, 2)), np.zeros((7, m, 2))
+        S[1, 0], S[1, 1], W[0], W[1], W[2] = G, X, U, L, DL
+        hk.step_kernel(S, W, 1, dt, n_sub, code, 0, 1, pack_params(P), pack_activation(act))
+        np.testing.assert_array_equal(S[0, 0], g)
+        np.testing.assert_array_equal(S[0, 1], x)
+        np.testing.assert_array_equal(W[3], F0)
+        np.testing.assert_array_equal(W[4], v0)
+        np.testing.assert_allclose(W[5], ref.activation(G, X, P, act), rtol=1e-14)  # NumPy orders ops its own way
+        np.testing.assert_array_equal(W[6], fsum / n_sub)
+        assert np.abs(W[6] - W[3]).max() > 1e-3  # the average is not the start force
+
+
 # --- item 2: physics step and integrators ---------------------------------------------------------
 def test_halving_the_physics_step():
     """1 ms -> 0.5 ms (same stimulation timing) moves the 0.9 s reach by < 1e-3 rad.

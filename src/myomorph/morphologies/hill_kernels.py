@@ -6,12 +6,13 @@ compiled arithmetic (the batch test compares them bit for bit).
 
 * :func:`step_kernel` advances ``(gamma, l_CE)`` of an (m, n) batch over one physics step with
   the integrator of :func:`myomorph.muscles.step` (explicit Euler or RK4 with equal substeps,
-  ``l_MTC`` moving at constant velocity over the step, gamma clamped after each substep). Its
-  point function mirrors ``myomorph.muscles.fast._point`` operation for operation (inlined,
-  with the ablation switches), so without ablations the state it computes equals
-  ``myomorph.muscles.step(..., backend="numba")`` bit for bit (tested). It also returns
-  F_MTU, the CE velocity and the activation at the start of the step (the observation) and
-  the force to apply over the step (F_MTU at the start, or its average over the step).
+  ``l_MTC`` moving at constant velocity over the step, gamma clamped after each substep),
+  stage by stage over the batch. Its point function mirrors ``myomorph.muscles.fast._point``
+  operation for operation (inlined, with the ablation switches), so without ablations the
+  state it computes equals ``myomorph.muscles.step(..., backend="numba")`` bit for bit
+  (tested). It also returns F_MTU, the CE velocity and the activation at the start of the
+  step (the observation) and the force to apply over the step (F_MTU at the start, or its
+  average over the step).
 * Ablations (bit flags, paper Suppl. G / Fig. 11): :data:`ABLATE_FL` (F_isom = 1, so also
   L_A = 1 on the descending limb), :data:`ABLATE_FV` (F_CE = F_max a F_isom for every v; v then
   follows from the force balance, which is linear in v: the SDE alone carries the velocity,
@@ -26,25 +27,40 @@ compiled arithmetic (the batch test compares them bit for bit).
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
-from myomorph.muscles import fast
 from myomorph.muscles.fast import (
     _A0,
     _AMAX,
     _AREL0,
     _BREL0,
+    _DFSEE0,
     _DMAX,
+    _DWA,
+    _DWD,
     _FE,
     _FMAX,
+    _FULL,
     _GMAX,
     _GMIN,
+    _K,
+    _KL,
+    _KNL,
     _KPEE,
+    _LNLL,
     _LOPT,
     _LPEE0,
+    _LSEE0,
     _MH,
+    _NU,
+    _NUA,
+    _NUD,
     _NUPEE,
+    _NUSEE,
+    _RHO,
     _RSE,
     _SE,
 )
@@ -56,58 +72,130 @@ ABLATE_ACT = 4
 _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
-def _point_ablated(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags):
-    """(dgamma, v, F_MTU) of one muscle with the ablations in ``flags``; with ``flags = 0`` the
-    arithmetic of ``fast._point``, operation for operation (inlined: ~30 % faster than calling it)."""
+_inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
+
+# The point function and its parts, as in myomorph.muscles.fast (``_pow``, ``_activation``,
+# ``_f_isom``, ``_f_see``, ``_branch_v``, ``_point``) operation for operation, but inlined and
+# reading the parameters as ``P[j, k]``: the fast module's versions are calls that take the row
+# ``P[j]``, an array view whose reference count numba raises and lowers (atomic operations) at
+# every call; here the whole RK4 stage is one straight piece of code (about 2x faster). The
+# fast module stays the reference (tests compare the two bit for bit).
+
+
+@_inline
+def _pw(x, e):
+    if e == 3.0:
+        return x * x * x
+    if e == 2.5:
+        return x * x * math.sqrt(x)
+    if e == 1.5:
+        return x * math.sqrt(x)
+    if e == 2.0:
+        return x * x
+    return x**e
+
+
+@_inline
+def _activation_j(gamma, l_CE, P, j, act):
+    g = min(max(gamma, act[_GMIN]), act[_GMAX])
+    l_rel = max(l_CE / P[j, _LOPT], 0.0)
+    if act[_FULL] != 0.0:
+        l_rel = min(l_rel, act[_K] * (1.0 - 1e-9))
+        rho = act[_RHO] * (act[_K] - 1.0) / (act[_K] - l_rel) * l_rel
+    else:
+        rho = act[_RHO] * l_rel
+    w = _pw(g * rho, act[_NU])
+    a = 1.0 - (1.0 - act[_A0]) / (1.0 + w)
+    return min(max(a, act[_A0]), act[_AMAX])
+
+
+@_inline
+def _f_isom_j(l_CE, P, j):
+    if l_CE >= P[j, _LOPT]:
+        dW, nu = P[j, _DWD], P[j, _NUD]
+    else:
+        dW, nu = P[j, _DWA], P[j, _NUA]
+    return math.exp(-_pw(abs((l_CE / P[j, _LOPT] - 1.0) / dW), nu))
+
+
+@_inline
+def _f_see_j(l_MTC, l_CE, P, j):
+    l_SEE = abs(l_MTC - l_CE)
+    if l_SEE <= P[j, _LSEE0]:
+        return 0.0
+    if l_SEE < P[j, _LNLL]:
+        return P[j, _KNL] * _pw(l_SEE - P[j, _LSEE0], P[j, _NUSEE])
+    return P[j, _DFSEE0] + P[j, _KL] * (l_SEE - P[j, _LNLL])
+
+
+@_inline
+def _branch_v_j(lB, aF, A, fs, fp, dl, s, P, j):
+    F_max, d_max, R_SE = P[j, _FMAX], P[j, _DMAX], P[j, _RSE]
+    fpee_rel = fp / F_max
+    D0 = lB * d_max * (R_SE + (1.0 - R_SE) * (aF + fpee_rel))
+    C2 = d_max * (R_SE - (A - fpee_rel) * (1.0 - R_SE))
+    C1 = -C2 * dl - D0 - fs + fp - F_max * A
+    C0 = D0 * dl + lB * (fs - fp - F_max * aF)
+    disc = C1 * C1 - 4.0 * C2 * C0
+    if not disc >= 0.0:
+        return 0.0
+    sq = math.sqrt(disc)
+    if s * C1 > 0.0:
+        return 2.0 * C0 / (-C1 - s * sq)
+    if C2 != 0.0:
+        return (-C1 + s * sq) / (2.0 * C2)
+    if C1 != 0.0:
+        return -C0 / C1
+    return 0.0
+
+
+@_inline
+def _point(l_MTC, dl_MTC, gamma, l_CE, u, P, j, act, flags):
+    """(dgamma, v, F_MTU) of muscle ``j`` (parameters ``P[j]``) with the ablations in
+    ``flags``; with ``flags = 0`` the arithmetic of ``fast._point``, operation for operation."""
     uc = min(max(u, 0.0), 1.0)
     dgamma = act[_MH] * (uc - gamma)
     if flags & ABLATE_ACT:
         a = min(max(uc, act[_A0]), act[_AMAX])
     else:
-        a = fast._activation(gamma, l_CE, p, act)
-    F_max, l_opt = p[_FMAX], p[_LOPT]
-    fi = 1.0 if flags & ABLATE_FL else fast._f_isom(l_CE, p)
-    if l_CE - p[_LPEE0] > 0.0:
-        fp = p[_KPEE] * fast._pow(l_CE - p[_LPEE0], p[_NUPEE])
+        a = _activation_j(gamma, l_CE, P, j, act)
+    F_max, l_opt = P[j, _FMAX], P[j, _LOPT]
+    fi = 1.0 if flags & ABLATE_FL else _f_isom_j(l_CE, P, j)
+    if l_CE - P[j, _LPEE0] > 0.0:
+        fp = P[j, _KPEE] * _pw(l_CE - P[j, _LPEE0], P[j, _NUPEE])
     else:
         fp = 0.0
-    fs = fast._f_see(l_MTC, l_CE, p)
+    fs = _f_see_j(l_MTC, l_CE, P, j)
     aF = a * fi
     if flags & ABLATE_FV:
         fce = F_max * aF
-        rel = (1.0 - p[_RSE]) * (fce + fp) / F_max + p[_RSE]
-        d = p[_DMAX] * rel
+        rel = (1.0 - P[j, _RSE]) * (fce + fp) / F_max + P[j, _RSE]
+        d = P[j, _DMAX] * rel
         v = dl_MTC - (fce + fp - fs) / d if d > 0.0 else dl_MTC
         return dgamma, v, fs + d * (dl_MTC - v)
     L_A = 1.0 if l_CE < l_opt else fi
-    A = p[_AREL0] * L_A * (1.0 + 3.0 * a) / 4.0
-    B = p[_BREL0] * (3.0 + 4.0 * a) / 7.0
-    v, ok = fast._branch_v(l_opt * B, aF, A, fs, fp, dl_MTC, -1.0, p)
+    A = P[j, _AREL0] * L_A * (1.0 + 3.0 * a) / 4.0
+    B = P[j, _BREL0] * (3.0 + 4.0 * a) / 7.0
+    v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, -1.0, P, j)
     if v > 0.0:
-        den = p[_SE] * (aF + A)
-        B = aF * (1.0 - p[_FE]) * B / den if den != 0.0 else 0.0
-        A = -p[_FE] * aF
-        v, ok = fast._branch_v(l_opt * B, aF, A, fs, fp, dl_MTC, 1.0, p)
+        den = P[j, _SE] * (aF + A)
+        B = aF * (1.0 - P[j, _FE]) * B / den if den != 0.0 else 0.0
+        A = -P[j, _FE] * aF
+        v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, 1.0, P, j)
     lB = l_opt * B
     den = lB - v
     h = lB / den if den != 0.0 else 1.0
     fce = F_max * ((aF + A) * h - A)
-    rel = (1.0 - p[_RSE]) * (fce + fp) / F_max + p[_RSE]
-    fsde = p[_DMAX] * rel * (dl_MTC - v)
+    rel = (1.0 - P[j, _RSE]) * (fce + fp) / F_max + P[j, _RSE]
+    fsde = P[j, _DMAX] * rel * (dl_MTC - v)
     return dgamma, v, fs + fsde
 
 
-@numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
-def _point(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags):
-    return _point_ablated(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags)
-
-
-@_jit
-def _activation_of(gamma, l_CE, u, p, act, flags):
+@_inline
+def _activation_of(gamma, l_CE, u, P, j, act, flags):
     if flags & ABLATE_ACT:
         return min(max(min(max(u, 0.0), 1.0), act[_A0]), act[_AMAX])
-    return fast._activation(gamma, l_CE, p, act)
+    return _activation_j(gamma, l_CE, P, j, act)
 
 
 @_jit
@@ -121,41 +209,72 @@ def step_kernel(S, W, cur, dt, n_sub, method, flags, average, P, act):
     ``(F1 + 2 F2 + 2 F3 + F4) / 6`` of the stage forces, the mean of the substep-start forces
     for Euler). The state arithmetic is that of ``myomorph.muscles.fast._step_kernel``,
     operation for operation.
+
+    The loops run stage by stage over all m x n muscles (one RK4 stage of every muscle, then the
+    next stage), not muscle by muscle: a muscle's stages are one long chain of dependent
+    divisions, square roots and ``exp``, while the muscles of one stage are independent, so the
+    processor overlaps neighbouring ones. Each muscle's operations and their order are those of
+    the muscle-by-muscle loop, so the numbers are the same bit for bit. Measured on an (18, 6)
+    batch of the Hill arm (CPU time, one thread): 0.85x the muscle-by-muscle loop's time; with
+    the inlined point function below, 0.82x the previous kernel's (4.15 -> 3.39 us per
+    simulation and physics step).
     """
     m, n = W.shape[1], W.shape[2]
     h = dt / n_sub
     gmin, gmax = act[_GMIN], act[_GMAX]
     src, dst = S[cur], S[1 - cur]
+    # per muscle: state (g, x), the stage slope (kg, kx), the running RK4 sums (sg, sx, sF) of
+    # k1 + 2 k2 + 2 k3 + k4 (added left to right, as the one-line sum rounds) and fsum
+    T = np.empty((8, m, n))
+    G, X, KG, KX, SG, SX, SF, FS = T[0], T[1], T[2], T[3], T[4], T[5], T[6], T[7]
     for i in range(m):
         for j in range(n):
-            p = P[j]
-            u, l0, dl = W[0, i, j], W[1, i, j], W[2, i, j]
             g, x = src[0, i, j], src[1, i, j]
-            W[5, i, j] = _activation_of(g, x, u, p, act, flags)
-            fsum = 0.0
-            for k in range(n_sub):
+            W[5, i, j] = _activation_of(g, x, W[0, i, j], P, j, act, flags)
+            G[i, j], X[i, j], FS[i, j] = g, x, 0.0
+    for k in range(n_sub):
+        for i in range(m):
+            for j in range(n):
+                l0, dl = W[1, i, j], W[2, i, j]
                 lk = l0 + dl * (k * h)
-                k1g, k1x, F = _point(lk, dl, g, x, u, p, act, flags)
+                k1g, k1x, F = _point(lk, dl, G[i, j], X[i, j], W[0, i, j], P, j, act, flags)
                 if k == 0:
                     W[3, i, j] = F
                     W[4, i, j] = k1x
                 if method == 0:
-                    g = g + h * k1g
-                    x = x + h * k1x
-                    fsum += F
+                    G[i, j] = min(max(G[i, j] + h * k1g, gmin), gmax)
+                    X[i, j] = X[i, j] + h * k1x
+                    FS[i, j] += F
                 else:
+                    KG[i, j], KX[i, j], SG[i, j], SX[i, j], SF[i, j] = k1g, k1x, k1g, k1x, F
+        if method == 0:
+            continue
+        for _stage in range(2):  # k2, k3: at the midpoint, from the last slope
+            for i in range(m):
+                for j in range(n):
+                    l0, dl, g, x = W[1, i, j], W[2, i, j], G[i, j], X[i, j]
                     lm = l0 + dl * ((k + 0.5) * h)
-                    le = l0 + dl * ((k + 1.0) * h)
-                    k2g, k2x, F2 = _point(lm, dl, g + 0.5 * h * k1g, x + 0.5 * h * k1x, u, p, act, flags)
-                    k3g, k3x, F3 = _point(lm, dl, g + 0.5 * h * k2g, x + 0.5 * h * k2x, u, p, act, flags)
-                    k4g, k4x, F4 = _point(le, dl, g + h * k3g, x + h * k3x, u, p, act, flags)
-                    fsum += (F + 2.0 * F2 + 2.0 * F3 + F4) / 6.0
-                    g = g + h / 6.0 * (k1g + 2.0 * k2g + 2.0 * k3g + k4g)
-                    x = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-                g = min(max(g, gmin), gmax)
-            dst[0, i, j] = g
-            dst[1, i, j] = x
-            W[6, i, j] = fsum / n_sub if average else W[3, i, j]
+                    kg, kx, F = _point(
+                        lm, dl, g + 0.5 * h * KG[i, j], x + 0.5 * h * KX[i, j], W[0, i, j], P, j, act, flags
+                    )
+                    KG[i, j], KX[i, j] = kg, kx
+                    SG[i, j] = SG[i, j] + 2.0 * kg
+                    SX[i, j] = SX[i, j] + 2.0 * kx
+                    SF[i, j] = SF[i, j] + 2.0 * F
+        for i in range(m):
+            for j in range(n):
+                l0, dl, g, x = W[1, i, j], W[2, i, j], G[i, j], X[i, j]
+                le = l0 + dl * ((k + 1.0) * h)
+                k4g, k4x, F4 = _point(le, dl, g + h * KG[i, j], x + h * KX[i, j], W[0, i, j], P, j, act, flags)
+                FS[i, j] += (SF[i, j] + F4) / 6.0
+                g = g + h / 6.0 * (SG[i, j] + k4g)
+                X[i, j] = x + h / 6.0 * (SX[i, j] + k4x)
+                G[i, j] = min(max(g, gmin), gmax)
+    for i in range(m):
+        for j in range(n):
+            dst[0, i, j] = G[i, j]
+            dst[1, i, j] = X[i, j]
+            W[6, i, j] = FS[i, j] / n_sub if average else W[3, i, j]
 
 
 @_jit
