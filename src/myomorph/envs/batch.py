@@ -32,6 +32,7 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from myomorph.envs.base import MorphologyEnv
+from myomorph.envs.mujoco_lib import timers_off
 from myomorph.envs.registry import make_env
 from myomorph.health import StateBounds
 from myomorph.trajectories import Trajectories
@@ -116,10 +117,11 @@ class NativeBatch:
         physics_ctrl = np.concatenate([physics_ctrl, physics_ctrl[:, -1:]], axis=1)
         start = self._full_physics(initial)
         init = np.broadcast_to(start, (pop, start.size))
-        if self._pool is not None:
-            state, sensors = self._pool.rollout(model, self._datas, init, physics_ctrl)
-        else:
-            state, sensors = mj_rollout.rollout(model, self._datas[0], init, physics_ctrl)
+        with timers_off():  # MuJoCo's profiling timers: no physics reads them (mujoco_lib)
+            if self._pool is not None:
+                state, sensors = self._pool.rollout(model, self._datas, init, physics_ctrl)
+            else:
+                state, sensors = mj_rollout.rollout(model, self._datas[0], init, physics_ctrl)
         state = state[:, fs - 1 : steps * fs : fs]  # the state after each control step
         sensordata = sensors[:, 0 : steps * fs + 1 : fs]  # the sensors of the initial and those states
         qpos0 = np.broadcast_to(start[self._qpos], (pop, 1, model.nq))

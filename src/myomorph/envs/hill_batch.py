@@ -42,8 +42,6 @@ compiled=False)`` keeps the exception.
 from __future__ import annotations
 
 import ctypes
-import glob
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
@@ -52,6 +50,7 @@ import numpy as np
 
 from myomorph.envs.base import MorphologyEnv
 from myomorph.envs.batch import Trajectories
+from myomorph.envs.mujoco_lib import mujoco_library, timers_off
 from myomorph.health import WATCHED_WARNINGS as _WARNING_IDS
 from myomorph.health import MAX_VELOCITY, StateBounds
 from myomorph.morphologies import hill_kernels as hk
@@ -82,19 +81,12 @@ _c_functions_cache: list = []
 
 def mujoco_c_functions() -> tuple | None:
     """``ctypes`` handles of the MuJoCo functions in ``_C_FUNCTIONS``, from the very library the
-    ``mujoco`` bindings loaded (opened with ``RTLD_NOLOAD``: never a second copy), or None when
-    it cannot be found."""
+    ``mujoco`` bindings loaded (:func:`~myomorph.envs.mujoco_lib.mujoco_library`: never a second
+    copy), or None when it cannot be found."""
     if not _c_functions_cache:
         handles = None
-        folder = os.path.dirname(mujoco.__file__)
-        paths = sorted(
-            glob.glob(os.path.join(folder, "libmujoco.so*")) + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
-        )
-        for path in paths:
-            try:
-                lib = ctypes.CDLL(path, mode=getattr(os, "RTLD_NOLOAD", 0) | ctypes.RTLD_LOCAL)
-            except OSError:
-                continue
+        lib = mujoco_library()
+        if lib is not None:
             pointers = [ctypes.c_size_t, ctypes.c_size_t]  # const mjModel*, mjData*
             handles = []
             for name, extra in _C_FUNCTIONS:
@@ -102,7 +94,6 @@ def mujoco_c_functions() -> tuple | None:
                 fn.argtypes, fn.restype = pointers + list(extra), None
                 handles.append(fn)
             handles = tuple(handles)
-            break
         _c_functions_cache.append(handles)
     return _c_functions_cache[0]
 
@@ -273,6 +264,10 @@ class HillBatch:
             :class:`~myomorph.envs.batch.Trajectories` with qpos, qvel, sensordata of shape
             (P, T + 1, .) and ``diverged`` (P,).
         """
+        with timers_off():  # MuJoCo's profiling timers: no physics reads them (mujoco_lib)
+            return self._run(controls, initial)
+
+    def _run(self, controls, initial: dict[str, np.ndarray] | None) -> Trajectories:
         env, model = self.env, self.env.model
         controls = self._check_controls(controls)
         pop, steps, n = controls.shape
@@ -405,7 +400,8 @@ class ThreadedHillBatch:
             controls = self._batches[0]._check_controls(controls)  # raises, naming the shape
         chunks = [c for c in np.array_split(controls, self.workers) if len(c)]
         batches = self._batches[: len(chunks)]
-        parts = list(self._pool.map(lambda b, c: b.simulate(c, initial), batches, chunks))
+        with timers_off():  # once for all threads (mujoco_lib)
+            parts = list(self._pool.map(lambda b, c: b.simulate(c, initial), batches, chunks))
         self.muscle_force = np.concatenate([b.muscle_force for b in batches])
         self.muscle_activation = np.concatenate([b.muscle_activation for b in batches])
         return Trajectories.concatenate(parts)
