@@ -124,6 +124,32 @@ def test_reset_is_static_equilibrium_at_the_initial_length():
     np.testing.assert_array_equal(morph.state[1], equilibrium_state(l_mtc, 0.01, morph.params, morph.act_params)[1])
 
 
+def test_reset_remembers_the_equilibrium_of_the_same_posture(monkeypatch):
+    """A reset to a posture seen before skips the bisection and gives its numbers; a new
+    posture, new parameters (a rebuilt env) or an ablation that changes the balance solve anew."""
+    env = make()
+    calls = []
+    original = HillMuscle.equilibrium_l_ce
+    monkeypatch.setattr(HillMuscle, "equilibrium_l_ce", lambda self, *a: calls.append(1) or original(self, *a))
+    env.reset(seed=0)
+    first = env.morphology.state[1].copy()
+    for _ in range(3):
+        env.reset(seed=0)
+        np.testing.assert_array_equal(env.morphology.state[1], first)
+    assert len(calls) == 1
+    env.data.qpos[:] = [0.8, 0.6]
+    env.morphology._need_init = True
+    env._forward()
+    assert len(calls) == 2 and np.abs(env.morphology.state[1] - first).max() > 1e-3
+    env.morphology._S[:, 1] = 0.0  # overwriting the state leaves the remembered value
+    env.reset(seed=0)
+    np.testing.assert_array_equal(env.morphology.state[1], first)
+    assert len(calls) == 2
+    other = make(HillMuscle(ablate=("activation",)))
+    other.reset(seed=0)
+    assert len(calls) == 3
+
+
 def test_observation_and_actuator_info():
     env = make()
     obs, info = env.reset(seed=0)

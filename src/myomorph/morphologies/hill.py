@@ -461,7 +461,7 @@ class HillMuscle(Morphology):
         self._pending = False
         self._need_init = True
 
-    _RUNTIME = ("_ctrls", "_Ls", "_DLs", "_Qs", "_QVs")
+    _RUNTIME = ("_ctrls", "_Ls", "_DLs", "_Qs", "_QVs", "_memo")
 
     def __getstate__(self) -> dict[str, Any]:
         # the typed lists of views into an MjData do not pickle; bind() makes them again
@@ -495,8 +495,24 @@ class HillMuscle(Morphology):
             self._q0[0] = data.qpos[self._qadr]
             self._R0[0] = tendon_jacobian(model, data, self._tid, self._dadr)
         c = self._cur
-        self._S[c, 1, 0] = self.equilibrium_l_ce(l_mtc, self._S[c, 0, 0], self._W[0, 0])
+        self._S[c, 1, 0] = self._remembered_equilibrium(l_mtc, self._S[c, 0, 0], self._W[0, 0])
         self._need_init = False
+
+    def _remembered_equilibrium(self, l_mtc: np.ndarray, gamma: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """:meth:`equilibrium_l_ce`, remembered for the last few inputs (exact bytes) of these
+        parameters: resets to the same posture (every ``simulate`` of a batch simulator resets
+        its env) then skip the bisection, about 2 ms, the largest part of a reset."""
+        memo = self.__dict__.get("_memo")
+        if memo is None or memo[0] is not self.params or memo[1] is not self.act_params or memo[2] != self.flags:
+            memo = self._memo = (self.params, self.act_params, self.flags, {})
+        key = tuple(np.asarray(a, dtype=np.float64).tobytes() for a in (l_mtc, gamma, u))
+        x = memo[3].get(key)
+        if x is None:
+            x = self.equilibrium_l_ce(l_mtc, gamma, u)
+            if len(memo[3]) >= 8:
+                del memo[3][next(iter(memo[3]))]  # the oldest
+            memo[3][key] = x
+        return x.copy()
 
     def equilibrium_l_ce(self, l_mtc: np.ndarray, gamma: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Static equilibrium CE length (v = 0, dl_MTC = 0) of this morphology's muscles.
