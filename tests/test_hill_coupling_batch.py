@@ -189,14 +189,16 @@ def test_threaded_batch_equals_one_batch():
     from myomorph.envs.hill_batch import ThreadedHillBatch
 
     args = {"task": "ArmHillSmoothReach", "morphology": "muscle"}
-    u = stimulations(5, 25, seed=2)
     threaded = make_simulator(args, seed=3, workers=2)
     try:
         assert isinstance(threaded, ThreadedHillBatch)
-        got = threaded.simulate(u)
         one = HillBatch(make_env(**args), seed=3, compiled=False)
-        assert_same(got, one.simulate(u))
-        np.testing.assert_array_equal(threaded.muscle_force, one.muscle_force)
+        for pop in (5, 20):  # one chunk per thread; chunks 7, 7, 3, 3 from the queue
+            u = stimulations(pop, 25, seed=pop)
+            got = threaded.simulate(u)
+            assert_same(got, one.simulate(u))
+            np.testing.assert_array_equal(threaded.muscle_force, one.muscle_force)
+            np.testing.assert_array_equal(threaded.muscle_activation, one.muscle_activation)
         with pytest.raises(ValueError, match="shape"):
             threaded.simulate(np.zeros((2, 5, 4)))
     finally:
@@ -217,3 +219,21 @@ def test_compiled_loop_on_registered_bodies_with_contacts(task):
     assert_same(fast.simulate(u), slow.simulate(u))
     if task == "FullBodySquat":
         assert env.unwrapped.data.ncon > 0  # standing on the ground
+
+
+def test_chunk_sizes():
+    """Large chunks first, then half-size ones, one of each per thread (equal shares on idle
+    cores); small populations and one thread: one even chunk per thread."""
+    from myomorph.envs.hill_batch import chunk_sizes
+
+    assert chunk_sizes(36, 2) == [12, 12, 6, 6]
+    assert chunk_sizes(36, 1) == [36]
+    assert chunk_sizes(5, 2) == [3, 2] and chunk_sizes(1, 4) == [1]
+    for pop in range(1, 120):
+        for workers in (1, 2, 3, 4):
+            sizes = chunk_sizes(pop, workers)
+            assert sum(sizes) == pop and min(sizes) >= 1
+            if len(sizes) > workers:
+                assert len(sizes) == 2 * workers and min(sizes) >= 3
+                shares = [sizes[i] + sizes[i + workers] for i in range(workers)]
+                assert max(shares) - min(shares) <= 1

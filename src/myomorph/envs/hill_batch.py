@@ -42,6 +42,7 @@ compiled=False)`` keeps the exception.
 from __future__ import annotations
 
 import ctypes
+import itertools
 from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
@@ -373,10 +374,27 @@ class HillBatch:
         """Nothing to release (kept for the simulator interface)."""
 
 
+def chunk_sizes(population: int, workers: int) -> list[int]:
+    """How :class:`ThreadedHillBatch` cuts a population: ``workers`` large chunks (about 2/3 of
+    it), then ``workers`` chunks of half their size, e.g. 36 on 2 threads: 12, 12, 6, 6. Threads
+    take the next chunk as they finish one, so one slowed by another process takes fewer,
+    while on idle cores each thread gets the same share; chunks of 6 keep the kernel's
+    batch wide enough (its speed per simulation is flat from about 5 simulations on). One
+    thread, or chunks of fewer than 3: one even chunk per thread."""
+    small = population // (3 * workers)
+    if workers == 1 or small < 3:
+        return [len(c) for c in np.array_split(np.empty(population), min(workers, population)) if len(c)]
+    large = [len(c) for c in np.array_split(np.empty(population - small * workers), workers)]
+    return large + [small] * workers
+
+
 class ThreadedHillBatch:
-    """A population split into one chunk per thread, each simulated by a :class:`HillBatch` of
-    its own env with the compiled loop (which releases the GIL, so the chunks run on the cores
-    at once, in one process); the same numbers as one :class:`HillBatch` of the whole population.
+    """A population in chunks on threads, each thread simulating chunk after chunk with a
+    :class:`HillBatch` of its own env and the compiled loop (which releases the GIL, so the
+    chunks run on the cores at once, in one process); the same numbers as one
+    :class:`HillBatch` of the whole population. The chunks (:func:`chunk_sizes`) are taken
+    from a shared queue as threads come free, so a thread whose core is busy with other work
+    does not hold the others up.
 
     Args:
         envs: one env per thread, built alike (e.g. ``make_env(**env_args)`` each).
@@ -398,16 +416,24 @@ class ThreadedHillBatch:
         controls = np.asarray(controls, dtype=np.float64)
         if controls.ndim != 3:
             controls = self._batches[0]._check_controls(controls)  # raises, naming the shape
-        chunks = [c for c in np.array_split(controls, self.workers) if len(c)]
-        batches = self._batches[: len(chunks)]
+        ends = np.cumsum(chunk_sizes(len(controls), self.workers))
+        chunks = [controls[a:b] for a, b in zip(np.concatenate([[0], ends[:-1]]), ends)]
+        parts: list = [None] * len(chunks)
+        taken = itertools.count()  # next() on it is atomic under the GIL
+
+        def work(batch: HillBatch) -> None:
+            while (k := next(taken)) < len(chunks):
+                traj = batch.simulate(chunks[k], initial)
+                parts[k] = (traj, batch.muscle_force, batch.muscle_activation)
+
         with timers_off():  # once for all threads (mujoco_lib)
-            parts = list(self._pool.map(lambda b, c: b.simulate(c, initial), batches, chunks))
-        self.muscle_force = np.concatenate([b.muscle_force for b in batches])
-        self.muscle_activation = np.concatenate([b.muscle_activation for b in batches])
-        return Trajectories.concatenate(parts)
+            list(self._pool.map(work, self._batches[: len(chunks)]))  # list(): raises a thread's error
+        self.muscle_force = np.concatenate([p[1] for p in parts])
+        self.muscle_activation = np.concatenate([p[2] for p in parts])
+        return Trajectories.concatenate([p[0] for p in parts])
 
     def close(self) -> None:
         self._pool.shutdown()
 
 
-__all__ = ["HillBatch", "ThreadedHillBatch", "mujoco_c_functions"]
+__all__ = ["HillBatch", "ThreadedHillBatch", "chunk_sizes", "mujoco_c_functions"]
