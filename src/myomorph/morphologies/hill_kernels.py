@@ -33,6 +33,8 @@ import numba
 import numpy as np
 
 from myomorph.muscles.fast import (
+    _A_NAMES,
+    _P_NAMES,
     _A0,
     _AMAX,
     _AREL0,
@@ -76,10 +78,51 @@ _inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 # The point function and its parts, as in myomorph.muscles.fast (``_pow``, ``_activation``,
 # ``_f_isom``, ``_f_see``, ``_branch_v``, ``_point``) operation for operation, but inlined and
-# reading the parameters as ``P[j, k]``: the fast module's versions are calls that take the row
-# ``P[j]``, an array view whose reference count numba raises and lowers (atomic operations) at
-# every call; here the whole RK4 stage is one straight piece of code (about 2x faster). The
-# fast module stays the reference (tests compare the two bit for bit).
+# reading the parameters from tuples of floats (``_row``, ``_act_row``): the fast module's
+# versions are calls that take the row ``P[j]``, an array view, and an array passed into an
+# inlined function is a copy whose reference count numba raises and lowers, two atomic
+# operations per array and call, which also stop the processor from overlapping neighbouring
+# muscles (perf: 13 % of the batched simulation's samples in NRT_incref / NRT_decref). A tuple
+# is a value, so the RK4 stages are straight code. The fast module stays the reference (tests
+# compare the two bit for bit).
+
+
+if len(_P_NAMES) != 21 or len(_A_NAMES) != 9:  # _row / _act_row spell the columns out
+    raise ImportError("hill_kernels: the packed parameter layout of myomorph.muscles.fast changed")
+
+
+@_jit
+def _row(P, j):
+    """Row ``j`` of the packed parameters as a tuple (a value: no reference count to keep)."""
+    return (
+        P[j, 0],
+        P[j, 1],
+        P[j, 2],
+        P[j, 3],
+        P[j, 4],
+        P[j, 5],
+        P[j, 6],
+        P[j, 7],
+        P[j, 8],
+        P[j, 9],
+        P[j, 10],
+        P[j, 11],
+        P[j, 12],
+        P[j, 13],
+        P[j, 14],
+        P[j, 15],
+        P[j, 16],
+        P[j, 17],
+        P[j, 18],
+        P[j, 19],
+        P[j, 20],
+    )
+
+
+@_jit
+def _act_row(act):
+    """The packed activation parameters as a tuple."""
+    return (act[0], act[1], act[2], act[3], act[4], act[5], act[6], act[7], act[8])
 
 
 @_inline
@@ -96,9 +139,9 @@ def _pw(x, e):
 
 
 @_inline
-def _activation_j(gamma, l_CE, P, j, act):
+def _activation_j(gamma, l_CE, p, act):
     g = min(max(gamma, act[_GMIN]), act[_GMAX])
-    l_rel = max(l_CE / P[j, _LOPT], 0.0)
+    l_rel = max(l_CE / p[_LOPT], 0.0)
     if act[_FULL] != 0.0:
         l_rel = min(l_rel, act[_K] * (1.0 - 1e-9))
         rho = act[_RHO] * (act[_K] - 1.0) / (act[_K] - l_rel) * l_rel
@@ -110,27 +153,27 @@ def _activation_j(gamma, l_CE, P, j, act):
 
 
 @_inline
-def _f_isom_j(l_CE, P, j):
-    if l_CE >= P[j, _LOPT]:
-        dW, nu = P[j, _DWD], P[j, _NUD]
+def _f_isom_j(l_CE, p):
+    if l_CE >= p[_LOPT]:
+        dW, nu = p[_DWD], p[_NUD]
     else:
-        dW, nu = P[j, _DWA], P[j, _NUA]
-    return math.exp(-_pw(abs((l_CE / P[j, _LOPT] - 1.0) / dW), nu))
+        dW, nu = p[_DWA], p[_NUA]
+    return math.exp(-_pw(abs((l_CE / p[_LOPT] - 1.0) / dW), nu))
 
 
 @_inline
-def _f_see_j(l_MTC, l_CE, P, j):
+def _f_see_j(l_MTC, l_CE, p):
     l_SEE = abs(l_MTC - l_CE)
-    if l_SEE <= P[j, _LSEE0]:
+    if l_SEE <= p[_LSEE0]:
         return 0.0
-    if l_SEE < P[j, _LNLL]:
-        return P[j, _KNL] * _pw(l_SEE - P[j, _LSEE0], P[j, _NUSEE])
-    return P[j, _DFSEE0] + P[j, _KL] * (l_SEE - P[j, _LNLL])
+    if l_SEE < p[_LNLL]:
+        return p[_KNL] * _pw(l_SEE - p[_LSEE0], p[_NUSEE])
+    return p[_DFSEE0] + p[_KL] * (l_SEE - p[_LNLL])
 
 
 @_inline
-def _branch_v_j(lB, aF, A, fs, fp, dl, s, P, j):
-    F_max, d_max, R_SE = P[j, _FMAX], P[j, _DMAX], P[j, _RSE]
+def _branch_v_j(lB, aF, A, fs, fp, dl, s, p):
+    F_max, d_max, R_SE = p[_FMAX], p[_DMAX], p[_RSE]
     fpee_rel = fp / F_max
     D0 = lB * d_max * (R_SE + (1.0 - R_SE) * (aF + fpee_rel))
     C2 = d_max * (R_SE - (A - fpee_rel) * (1.0 - R_SE))
@@ -150,52 +193,53 @@ def _branch_v_j(lB, aF, A, fs, fp, dl, s, P, j):
 
 
 @_inline
-def _point(l_MTC, dl_MTC, gamma, l_CE, u, P, j, act, flags):
-    """(dgamma, v, F_MTU) of muscle ``j`` (parameters ``P[j]``) with the ablations in
-    ``flags``; with ``flags = 0`` the arithmetic of ``fast._point``, operation for operation."""
+def _point(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags):
+    """(dgamma, v, F_MTU) of one muscle (``p``: its row of ``pack_params`` as a tuple, ``act``:
+    ``pack_activation`` as a tuple) with the ablations in ``flags``; with ``flags = 0`` the
+    arithmetic of ``fast._point``, operation for operation."""
     uc = min(max(u, 0.0), 1.0)
     dgamma = act[_MH] * (uc - gamma)
     if flags & ABLATE_ACT:
         a = min(max(uc, act[_A0]), act[_AMAX])
     else:
-        a = _activation_j(gamma, l_CE, P, j, act)
-    F_max, l_opt = P[j, _FMAX], P[j, _LOPT]
-    fi = 1.0 if flags & ABLATE_FL else _f_isom_j(l_CE, P, j)
-    if l_CE - P[j, _LPEE0] > 0.0:
-        fp = P[j, _KPEE] * _pw(l_CE - P[j, _LPEE0], P[j, _NUPEE])
+        a = _activation_j(gamma, l_CE, p, act)
+    F_max, l_opt = p[_FMAX], p[_LOPT]
+    fi = 1.0 if flags & ABLATE_FL else _f_isom_j(l_CE, p)
+    if l_CE - p[_LPEE0] > 0.0:
+        fp = p[_KPEE] * _pw(l_CE - p[_LPEE0], p[_NUPEE])
     else:
         fp = 0.0
-    fs = _f_see_j(l_MTC, l_CE, P, j)
+    fs = _f_see_j(l_MTC, l_CE, p)
     aF = a * fi
     if flags & ABLATE_FV:
         fce = F_max * aF
-        rel = (1.0 - P[j, _RSE]) * (fce + fp) / F_max + P[j, _RSE]
-        d = P[j, _DMAX] * rel
+        rel = (1.0 - p[_RSE]) * (fce + fp) / F_max + p[_RSE]
+        d = p[_DMAX] * rel
         v = dl_MTC - (fce + fp - fs) / d if d > 0.0 else dl_MTC
         return dgamma, v, fs + d * (dl_MTC - v)
     L_A = 1.0 if l_CE < l_opt else fi
-    A = P[j, _AREL0] * L_A * (1.0 + 3.0 * a) / 4.0
-    B = P[j, _BREL0] * (3.0 + 4.0 * a) / 7.0
-    v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, -1.0, P, j)
+    A = p[_AREL0] * L_A * (1.0 + 3.0 * a) / 4.0
+    B = p[_BREL0] * (3.0 + 4.0 * a) / 7.0
+    v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, -1.0, p)
     if v > 0.0:
-        den = P[j, _SE] * (aF + A)
-        B = aF * (1.0 - P[j, _FE]) * B / den if den != 0.0 else 0.0
-        A = -P[j, _FE] * aF
-        v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, 1.0, P, j)
+        den = p[_SE] * (aF + A)
+        B = aF * (1.0 - p[_FE]) * B / den if den != 0.0 else 0.0
+        A = -p[_FE] * aF
+        v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, 1.0, p)
     lB = l_opt * B
     den = lB - v
     h = lB / den if den != 0.0 else 1.0
     fce = F_max * ((aF + A) * h - A)
-    rel = (1.0 - P[j, _RSE]) * (fce + fp) / F_max + P[j, _RSE]
-    fsde = P[j, _DMAX] * rel * (dl_MTC - v)
+    rel = (1.0 - p[_RSE]) * (fce + fp) / F_max + p[_RSE]
+    fsde = p[_DMAX] * rel * (dl_MTC - v)
     return dgamma, v, fs + fsde
 
 
 @_inline
-def _activation_of(gamma, l_CE, u, P, j, act, flags):
+def _activation_of(gamma, l_CE, u, p, act, flags):
     if flags & ABLATE_ACT:
         return min(max(min(max(u, 0.0), 1.0), act[_A0]), act[_AMAX])
-    return _activation_j(gamma, l_CE, P, j, act)
+    return _activation_j(gamma, l_CE, p, act)
 
 
 @_jit
@@ -214,10 +258,10 @@ def step_kernel(S, W, cur, dt, n_sub, method, flags, average, P, act):
     next stage), not muscle by muscle: a muscle's stages are one long chain of dependent
     divisions, square roots and ``exp``, while the muscles of one stage are independent, so the
     processor overlaps neighbouring ones. Each muscle's operations and their order are those of
-    the muscle-by-muscle loop, so the numbers are the same bit for bit. Measured on an (18, 6)
-    batch of the Hill arm (CPU time, one thread): 0.85x the muscle-by-muscle loop's time; with
-    the inlined point function below, 0.82x the previous kernel's (4.15 -> 3.39 us per
-    simulation and physics step).
+    the muscle-by-muscle loop, so the numbers are the same bit for bit. Measured on the Hill
+    arm's states (CPU time, one thread, benchmarks/oc_speed.py's docstring): 2.9 us per
+    simulation and physics step for an (18, 6) batch, 0.68x the previous kernel's 4.2 us
+    (0.75x for the env's batch of one).
     """
     m, n = W.shape[1], W.shape[2]
     h = dt / n_sub
@@ -226,18 +270,19 @@ def step_kernel(S, W, cur, dt, n_sub, method, flags, average, P, act):
     # per muscle: state (g, x), the stage slope (kg, kx), the running RK4 sums (sg, sx, sF) of
     # k1 + 2 k2 + 2 k3 + k4 (added left to right, as the one-line sum rounds) and fsum
     T = np.empty((8, m, n))
+    ac = _act_row(act)
     G, X, KG, KX, SG, SX, SF, FS = T[0], T[1], T[2], T[3], T[4], T[5], T[6], T[7]
     for i in range(m):
         for j in range(n):
             g, x = src[0, i, j], src[1, i, j]
-            W[5, i, j] = _activation_of(g, x, W[0, i, j], P, j, act, flags)
+            W[5, i, j] = _activation_of(g, x, W[0, i, j], _row(P, j), ac, flags)
             G[i, j], X[i, j], FS[i, j] = g, x, 0.0
     for k in range(n_sub):
         for i in range(m):
             for j in range(n):
                 l0, dl = W[1, i, j], W[2, i, j]
                 lk = l0 + dl * (k * h)
-                k1g, k1x, F = _point(lk, dl, G[i, j], X[i, j], W[0, i, j], P, j, act, flags)
+                k1g, k1x, F = _point(lk, dl, G[i, j], X[i, j], W[0, i, j], _row(P, j), ac, flags)
                 if k == 0:
                     W[3, i, j] = F
                     W[4, i, j] = k1x
@@ -255,7 +300,7 @@ def step_kernel(S, W, cur, dt, n_sub, method, flags, average, P, act):
                     l0, dl, g, x = W[1, i, j], W[2, i, j], G[i, j], X[i, j]
                     lm = l0 + dl * ((k + 0.5) * h)
                     kg, kx, F = _point(
-                        lm, dl, g + 0.5 * h * KG[i, j], x + 0.5 * h * KX[i, j], W[0, i, j], P, j, act, flags
+                        lm, dl, g + 0.5 * h * KG[i, j], x + 0.5 * h * KX[i, j], W[0, i, j], _row(P, j), ac, flags
                     )
                     KG[i, j], KX[i, j] = kg, kx
                     SG[i, j] = SG[i, j] + 2.0 * kg
@@ -265,7 +310,7 @@ def step_kernel(S, W, cur, dt, n_sub, method, flags, average, P, act):
             for j in range(n):
                 l0, dl, g, x = W[1, i, j], W[2, i, j], G[i, j], X[i, j]
                 le = l0 + dl * ((k + 1.0) * h)
-                k4g, k4x, F4 = _point(le, dl, g + h * KG[i, j], x + h * KX[i, j], W[0, i, j], P, j, act, flags)
+                k4g, k4x, F4 = _point(le, dl, g + h * KG[i, j], x + h * KX[i, j], W[0, i, j], _row(P, j), ac, flags)
                 FS[i, j] += (SF[i, j] + F4) / 6.0
                 g = g + h / 6.0 * (SG[i, j] + k4g)
                 X[i, j] = x + h / 6.0 * (SX[i, j] + k4x)
