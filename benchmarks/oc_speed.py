@@ -43,6 +43,59 @@ detection off), and its sensors are computed once per control step; what is left
 step is the physics of the tendon-driven arm and the muscle ODE, which a bit-identical change
 cannot skip. With CPU time instead of wall time (``time.process_time``, 36 rollouts of
 CMA-like controls), the muscle batch costs 1.32x the torque batch on one core.
+
+Issue 13, part 3 (the < 30 s target), profiled with CPU time on the loaded 2-core machine (load
+average 4-6: absolute times are inflated and noisy, so only ratios taken within one process
+count; perf sampling of a running batch; valgrind was not needed). Where a generation went:
+
+* outside the simulator, per generation: ``ask`` 1.0 ms, ``param.controls`` 0.2 ms, the
+  episode cost 0.4 ms, ``tell`` 0.9 ms, against about 600 ms of simulation CPU: < 1 %;
+* ThreadedHillBatch's threads were balanced (per-thread CPU within 1-2 %) and blocked only
+  about 1 % of the wall time (``/proc/self/task/*/schedstat``); each chunk's Python before the
+  compiled loop, which holds the GIL, took 4.8 ms, 2 ms of it the env reset's static
+  equilibrium bisection;
+* inside the compiled loop, per physics step (perf): MuJoCo's profiling timers, which the
+  bindings of MuJoCo 4 switch on with a clock of their own (``mjcb_time``; 6 % of samples in
+  ``clock_gettime`` alone); 13 % in numba's ``NRT_incref`` / ``NRT_decref``, atomic reference
+  counts of the arrays passed into the inlined muscle point function (four per point, 73
+  points per simulation and step, each also a barrier to the processor's overlap of
+  independent muscles); tendon wrapping (``mju_wrap``, ``atan2``, ``mj_tendon``) about 28 % of
+  the samples now, MuJoCo's own physics of the model, which the torque arm pays alike.
+
+Changes, all bit-identical (tests compare against the env loop and a second implementation of
+the kernel; a fixed 6-generation CMA-ES run of both arms gave identical trajectories, costs and
+CMA-ES histories before and after): the batch simulators run with MuJoCo's timers off
+(``myomorph.envs.mujoco_lib.timers_off``; torque too, since ``NativeBatch`` does the same); the
+Hill kernel runs stage by stage over the batch with its parameters as tuples (no reference
+counts; ``hill_kernels.step_kernel``: 4.2 -> 2.9 us per simulation and physics step); the env
+remembers the static equilibrium of a posture it saw (the reset inside each chunk: 2.1 -> 0.05
+ms); ThreadedHillBatch takes chunks 12, 12, 6, 6 from a queue, so a thread slowed by another
+process no longer holds up the generation. Timers off alone: 0.878x the muscle batch's CPU
+time, 0.838x the torque's (interleaved A/B in one process).
+
+Before and after in one process (main's code imported under another package name, the same
+36 CMA-like control sequences, min over repeats; ``time.thread_time``, one thread)::
+
+    before == after: bit-identical trajectories
+    muscle: before 575.0 ms, after 461.5 ms CPU per 36 rollouts (min of 8); 17.75 -> 14.24 us per physics step; after/before 0.803
+    torque: before 450.7 ms, after 379.1 ms CPU per 36 rollouts (min of 8); 13.91 -> 11.70 us per physics step; after/before 0.841
+    muscle/torque CPU: before 1.276, after 1.217
+
+and with 2 threads (``time.process_time``): muscle 0.801x, torque 0.852x, muscle/torque 1.303
+-> 1.226. ``python benchmarks/oc_speed.py --generations 20``, main's code then this code, one
+invocation each, back to back (load average 5.3 and 5.8)::
+
+    morphology        wall [s]  rollouts/s  physics steps/s  naive rollouts/s  speed-up  best cost  vs torque
+    muscle                19.5        36.9            33225              13.4      2.75     146.32       1.36
+    torque                14.3        50.2            45190              23.0      2.18     187.57       1.00
+
+    morphology        wall [s]  rollouts/s  physics steps/s  naive rollouts/s  speed-up  best cost  vs torque
+    muscle                13.9        51.7            46508              17.8      2.90     146.32       1.37
+    torque                10.1        71.0            63930              18.5      3.83     187.57       1.00
+
+Wall times under this load say little (0.71x both); by the CPU ratios, the lead's quiet 34.4 s
+becomes about 27.5 s (0.80x) and the torque run's 23.5 s about 20 s: the < 30 s target and
+muscle <= 1.5x torque, still to be shown on a quiet machine.
 """
 
 from __future__ import annotations

@@ -237,3 +237,32 @@ def test_chunk_sizes():
                 assert len(sizes) == 2 * workers and min(sizes) >= 3
                 shares = [sizes[i] + sizes[i + workers] for i in range(workers)]
                 assert max(shares) - min(shares) <= 1
+
+
+def test_cma_es_generations_through_the_threaded_batch_equal_the_env_loop():
+    """A fixed CMA-ES run on the Hill arm (the benchmark's problem, 2 generations of 36): every
+    candidate's trajectory and cost from make_simulator's threaded batch equal the plain
+    env.step loop's, and CMA-ES fed either proposes the same next population."""
+    from myomorph.envs.batch import EnvLoop
+    from myomorph.optim import cmaes
+    from myomorph.optim.config import OCConfig
+    from myomorph.optim.problem import ControlProblem
+
+    args = {"task": "ArmHillSmoothReach", "morphology": "muscle"}
+    fast = ControlProblem(args, duration=0.9, c=0.3, workers=2)
+    slow = ControlProblem(args, duration=0.9, c=0.3, workers=2)
+    try:
+        slow.close()
+        slow.simulator = EnvLoop(slow.env, seed=slow.seed)
+        states = [cmaes.start(fast.dim, OCConfig.x0, OCConfig.sigma, 36, seed=1) for _ in range(2)]
+        for _ in range(2):
+            xs = [np.array(s.es.ask()) for s in states]
+            np.testing.assert_array_equal(xs[0], xs[1])
+            (c_fast, t_fast), (c_slow, t_slow) = fast.evaluate(xs[0]), slow.evaluate(xs[1])
+            assert_same(t_fast, t_slow)
+            np.testing.assert_array_equal(c_fast, c_slow)
+            for s, x, c in zip(states, xs, (c_fast, c_slow)):
+                s.es.tell(list(x), c.tolist())
+        assert np.ptp(c_fast) > 0  # candidates that differ
+    finally:
+        fast.close()
