@@ -7,7 +7,7 @@ with ``RTLD_NOLOAD``: never a second copy), for code that calls MuJoCo's C funct
 :func:`timers_off`: MuJoCo times the stages of every ``mj_step`` / ``mj_forward`` into
 ``MjData.timer`` through the global callback ``mjcb_time``. The bindings of MuJoCo 4 set it to a
 clock of their own (``mujoco.get_mjcb_time()`` still answers None), so each physics step makes
-dozens of ``clock_gettime`` calls: 11 % of the Hill arm's batched rollouts and 15 % of the
+dozens of ``clock_gettime`` calls: 12 % of the Hill arm's batched rollouts and 16 % of the
 torque arm's ``mujoco.rollout`` (CPU time, one thread, benchmarks/oc_speed.py's docstring). The
 timers only fill ``MjData.timer``, which no physics reads, so turning them off changes no
 number; the batch simulators do so while they run and restore the callback after.
