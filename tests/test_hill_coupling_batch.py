@@ -189,14 +189,16 @@ def test_threaded_batch_equals_one_batch():
     from myomorph.envs.hill_batch import ThreadedHillBatch
 
     args = {"task": "ArmHillSmoothReach", "morphology": "muscle"}
-    u = stimulations(5, 25, seed=2)
     threaded = make_simulator(args, seed=3, workers=2)
     try:
         assert isinstance(threaded, ThreadedHillBatch)
-        got = threaded.simulate(u)
         one = HillBatch(make_env(**args), seed=3, compiled=False)
-        assert_same(got, one.simulate(u))
-        np.testing.assert_array_equal(threaded.muscle_force, one.muscle_force)
+        for pop in (5, 20):  # one chunk per thread; chunks 7, 7, 3, 3 from the queue
+            u = stimulations(pop, 25, seed=pop)
+            got = threaded.simulate(u)
+            assert_same(got, one.simulate(u))
+            np.testing.assert_array_equal(threaded.muscle_force, one.muscle_force)
+            np.testing.assert_array_equal(threaded.muscle_activation, one.muscle_activation)
         with pytest.raises(ValueError, match="shape"):
             threaded.simulate(np.zeros((2, 5, 4)))
     finally:
@@ -217,3 +219,50 @@ def test_compiled_loop_on_registered_bodies_with_contacts(task):
     assert_same(fast.simulate(u), slow.simulate(u))
     if task == "FullBodySquat":
         assert env.unwrapped.data.ncon > 0  # standing on the ground
+
+
+def test_chunk_sizes():
+    """Large chunks first, then half-size ones, one of each per thread (equal shares on idle
+    cores); small populations and one thread: one even chunk per thread."""
+    from myomorph.envs.hill_batch import chunk_sizes
+
+    assert chunk_sizes(36, 2) == [12, 12, 6, 6]
+    assert chunk_sizes(36, 1) == [36]
+    assert chunk_sizes(5, 2) == [3, 2] and chunk_sizes(1, 4) == [1]
+    for pop in range(1, 120):
+        for workers in (1, 2, 3, 4):
+            sizes = chunk_sizes(pop, workers)
+            assert sum(sizes) == pop and min(sizes) >= 1
+            if len(sizes) > workers:
+                assert len(sizes) == 2 * workers and min(sizes) >= 3
+                shares = [sizes[i] + sizes[i + workers] for i in range(workers)]
+                assert max(shares) - min(shares) <= 1
+
+
+def test_cma_es_generations_through_the_threaded_batch_equal_the_env_loop():
+    """A fixed CMA-ES run on the Hill arm (the benchmark's problem, 2 generations of 36): every
+    candidate's trajectory and cost from make_simulator's threaded batch equal the plain
+    env.step loop's, and CMA-ES fed either proposes the same next population."""
+    from myomorph.envs.batch import EnvLoop
+    from myomorph.optim import cmaes
+    from myomorph.optim.config import OCConfig
+    from myomorph.optim.problem import ControlProblem
+
+    args = {"task": "ArmHillSmoothReach", "morphology": "muscle"}
+    fast = ControlProblem(args, duration=0.9, c=0.3, workers=2)
+    slow = ControlProblem(args, duration=0.9, c=0.3, workers=2)
+    try:
+        slow.close()
+        slow.simulator = EnvLoop(slow.env, seed=slow.seed)
+        states = [cmaes.start(fast.dim, OCConfig.x0, OCConfig.sigma, 36, seed=1) for _ in range(2)]
+        for _ in range(2):
+            xs = [np.array(s.es.ask()) for s in states]
+            np.testing.assert_array_equal(xs[0], xs[1])
+            (c_fast, t_fast), (c_slow, t_slow) = fast.evaluate(xs[0]), slow.evaluate(xs[1])
+            assert_same(t_fast, t_slow)
+            np.testing.assert_array_equal(c_fast, c_slow)
+            for s, x, c in zip(states, xs, (c_fast, c_slow)):
+                s.es.tell(list(x), c.tolist())
+        assert np.ptp(c_fast) > 0  # candidates that differ
+    finally:
+        fast.close()

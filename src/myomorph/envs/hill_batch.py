@@ -42,8 +42,7 @@ compiled=False)`` keeps the exception.
 from __future__ import annotations
 
 import ctypes
-import glob
-import os
+import itertools
 from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
@@ -52,6 +51,7 @@ import numpy as np
 
 from myomorph.envs.base import MorphologyEnv
 from myomorph.envs.batch import Trajectories
+from myomorph.envs.mujoco_lib import mujoco_library, timers_off
 from myomorph.health import WATCHED_WARNINGS as _WARNING_IDS
 from myomorph.health import MAX_VELOCITY, StateBounds
 from myomorph.morphologies import hill_kernels as hk
@@ -82,19 +82,12 @@ _c_functions_cache: list = []
 
 def mujoco_c_functions() -> tuple | None:
     """``ctypes`` handles of the MuJoCo functions in ``_C_FUNCTIONS``, from the very library the
-    ``mujoco`` bindings loaded (opened with ``RTLD_NOLOAD``: never a second copy), or None when
-    it cannot be found."""
+    ``mujoco`` bindings loaded (:func:`~myomorph.envs.mujoco_lib.mujoco_library`: never a second
+    copy), or None when it cannot be found."""
     if not _c_functions_cache:
         handles = None
-        folder = os.path.dirname(mujoco.__file__)
-        paths = sorted(
-            glob.glob(os.path.join(folder, "libmujoco.so*")) + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
-        )
-        for path in paths:
-            try:
-                lib = ctypes.CDLL(path, mode=getattr(os, "RTLD_NOLOAD", 0) | ctypes.RTLD_LOCAL)
-            except OSError:
-                continue
+        lib = mujoco_library()
+        if lib is not None:
             pointers = [ctypes.c_size_t, ctypes.c_size_t]  # const mjModel*, mjData*
             handles = []
             for name, extra in _C_FUNCTIONS:
@@ -102,7 +95,6 @@ def mujoco_c_functions() -> tuple | None:
                 fn.argtypes, fn.restype = pointers + list(extra), None
                 handles.append(fn)
             handles = tuple(handles)
-            break
         _c_functions_cache.append(handles)
     return _c_functions_cache[0]
 
@@ -273,6 +265,10 @@ class HillBatch:
             :class:`~myomorph.envs.batch.Trajectories` with qpos, qvel, sensordata of shape
             (P, T + 1, .) and ``diverged`` (P,).
         """
+        with timers_off():  # MuJoCo's profiling timers: no physics reads them (mujoco_lib)
+            return self._run(controls, initial)
+
+    def _run(self, controls, initial: dict[str, np.ndarray] | None) -> Trajectories:
         env, model = self.env, self.env.model
         controls = self._check_controls(controls)
         pop, steps, n = controls.shape
@@ -378,10 +374,27 @@ class HillBatch:
         """Nothing to release (kept for the simulator interface)."""
 
 
+def chunk_sizes(population: int, workers: int) -> list[int]:
+    """How :class:`ThreadedHillBatch` cuts a population: ``workers`` large chunks (about 2/3 of
+    it), then ``workers`` chunks of half their size, e.g. 36 on 2 threads: 12, 12, 6, 6. Threads
+    take the next chunk as they finish one, so one slowed by another process takes fewer,
+    while on idle cores each thread gets the same share; chunks of 6 keep the kernel's
+    batch wide enough (its speed per simulation is flat from about 5 simulations on). One
+    thread, or chunks of fewer than 3: one even chunk per thread."""
+    small = population // (3 * workers)
+    if workers == 1 or small < 3:
+        return [len(c) for c in np.array_split(np.empty(population), min(workers, population)) if len(c)]
+    large = [len(c) for c in np.array_split(np.empty(population - small * workers), workers)]
+    return large + [small] * workers
+
+
 class ThreadedHillBatch:
-    """A population split into one chunk per thread, each simulated by a :class:`HillBatch` of
-    its own env with the compiled loop (which releases the GIL, so the chunks run on the cores
-    at once, in one process); the same numbers as one :class:`HillBatch` of the whole population.
+    """A population in chunks on threads, each thread simulating chunk after chunk with a
+    :class:`HillBatch` of its own env and the compiled loop (which releases the GIL, so the
+    chunks run on the cores at once, in one process); the same numbers as one
+    :class:`HillBatch` of the whole population. The chunks (:func:`chunk_sizes`) are taken
+    from a shared queue as threads come free, so a thread whose core is busy with other work
+    does not hold the others up.
 
     Args:
         envs: one env per thread, built alike (e.g. ``make_env(**env_args)`` each).
@@ -403,15 +416,24 @@ class ThreadedHillBatch:
         controls = np.asarray(controls, dtype=np.float64)
         if controls.ndim != 3:
             controls = self._batches[0]._check_controls(controls)  # raises, naming the shape
-        chunks = [c for c in np.array_split(controls, self.workers) if len(c)]
-        batches = self._batches[: len(chunks)]
-        parts = list(self._pool.map(lambda b, c: b.simulate(c, initial), batches, chunks))
-        self.muscle_force = np.concatenate([b.muscle_force for b in batches])
-        self.muscle_activation = np.concatenate([b.muscle_activation for b in batches])
-        return Trajectories.concatenate(parts)
+        ends = np.cumsum(chunk_sizes(len(controls), self.workers))
+        chunks = [controls[a:b] for a, b in zip(np.concatenate([[0], ends[:-1]]), ends)]
+        parts: list = [None] * len(chunks)
+        taken = itertools.count()  # next() on it is atomic under the GIL
+
+        def work(batch: HillBatch) -> None:
+            while (k := next(taken)) < len(chunks):
+                traj = batch.simulate(chunks[k], initial)
+                parts[k] = (traj, batch.muscle_force, batch.muscle_activation)
+
+        with timers_off():  # once for all threads (mujoco_lib)
+            list(self._pool.map(work, self._batches[: len(chunks)]))  # list(): raises a thread's error
+        self.muscle_force = np.concatenate([p[1] for p in parts])
+        self.muscle_activation = np.concatenate([p[2] for p in parts])
+        return Trajectories.concatenate([p[0] for p in parts])
 
     def close(self) -> None:
         self._pool.shutdown()
 
 
-__all__ = ["HillBatch", "ThreadedHillBatch", "mujoco_c_functions"]
+__all__ = ["HillBatch", "ThreadedHillBatch", "chunk_sizes", "mujoco_c_functions"]
