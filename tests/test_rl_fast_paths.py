@@ -44,6 +44,18 @@ def test_buffered_many_sample_critic_equals_generic(obs_dim, act_dim, sizes, nor
         assert first.shape == (n, 30)
 
 
+@pytest.mark.parametrize("chunk_rows", [1, 29, 64, 10**9])
+def test_blocked_many_sample_critic_equals_generic_for_any_block(chunk_rows):
+    torch.manual_seed(1)
+    critic = Critic(6, 3, (256, 128))
+    critic.CHUNK_ROWS = chunk_rows  # blocks of 1 sample, 1 sample (b = 30 > 29), 2 samples, all
+    obs = torch.randn(30, 6)
+    actions = torch.randn(9, 30, 3)
+    with torch.inference_mode():
+        fast = critic(obs, actions)
+    assert torch.equal(fast, critic._forward_generic(obs, actions).detach())
+
+
 def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
     """``MPOAgent._update_batch`` as written before the fast paths (the reference)."""
     cfg, dev = agent.config, agent.device
@@ -69,10 +81,24 @@ def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
         targets = ExpectedSarsaUpdater.targets(t["rewards"], t["discounts"], next_values)
     critic_loss, info = agent.critic_updater.loss(obs, t["actions"], targets)
     actor = agent.actor_updater.gradients(obs, acts, values, loc, scale)
-    agent.updater.step(critic_loss, actor)
+    _reference_step(agent.updater, critic_loss, actor)
     info.update(actor.info)
     model.update_targets(cfg.target_coeff)
     return info
+
+
+def _reference_step(updater, critic_loss, actor) -> None:
+    """``MPOUpdater.step`` as written before its direct fused-Adam call (the reference)."""
+    cfg = updater.config
+    updater.optimizer.zero_grad(set_to_none=True)
+    torch.autograd.backward((critic_loss,) + actor.outputs, (None,) + actor.output_grads)
+    updater.duals.grad = actor.dual_grad
+    if cfg.clip_critic > 0:
+        torch.nn.utils.clip_grad_norm_(updater.critic_params, cfg.clip_critic, foreach=True)
+    if cfg.clip_actor > 0:
+        torch.nn.utils.clip_grad_norm_(updater.actor_params, cfg.clip_actor, foreach=True)
+        torch.nn.utils.clip_grad_norm_([updater.duals], cfg.clip_actor)
+    updater.optimizer.step()
 
 
 def _filled_agent(obs_dim, act_dim, **overrides):
@@ -95,23 +121,32 @@ def _filled_agent(obs_dim, act_dim, **overrides):
 
 
 @pytest.mark.parametrize(
-    "overrides", [{}, dict(critic_num_samples=5), dict(return_normalizer=True, num_samples=4, critic_num_samples=4)]
+    "overrides",
+    [
+        {},
+        dict(critic_num_samples=5),
+        dict(return_normalizer=True, num_samples=4, critic_num_samples=4),
+        dict(clip_actor=1e-3, clip_critic=1e-2),
+    ],
 )
 def test_update_equals_reference_implementation(overrides):
     fast, ref = _filled_agent(4, 2, **overrides), _filled_agent(4, 2, **overrides)
-    for _ in range(5):
+    for step in range(6):
+        if step == 3:  # a checkpoint round trip in between: the fused step must use the loaded state
+            fast.load_state_dict(fast.state_dict())
         info_fast = fast._update_batch(fast.replay.sample(fast.config.batch_size))
         info_ref = _reference_update_batch(ref, ref.replay.sample(ref.config.batch_size))
         assert info_fast.keys() == info_ref.keys()
         for key in info_ref:
             assert torch.equal(info_fast[key], info_ref[key]), key
+    assert fast.updater._fused_lists  # the direct fused-Adam path ran
     for (name, a), b in zip(fast.model.state_dict().items(), ref.model.state_dict().values()):
         assert torch.equal(a, b), name
     assert torch.equal(fast.actor_updater.log_duals, ref.actor_updater.log_duals)
     states_fast = fast.updater.optimizer.state_dict()["state"]
     states_ref = ref.updater.optimizer.state_dict()["state"]
     for key in states_ref:
-        for name in ("exp_avg", "exp_avg_sq"):
+        for name in ("exp_avg", "exp_avg_sq", "step"):
             assert torch.equal(states_fast[key][name], states_ref[key][name])
 
 

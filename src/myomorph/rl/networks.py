@@ -104,6 +104,10 @@ class Critic(nn.Module):
         self._relu = activation == "relu"
         self._buffers_many: dict[tuple, list[torch.Tensor]] = {}
 
+    CHUNK_ROWS = 512
+    """Rows per block of the many-sample forward (``_forward_many``): 512 rows of 256
+    floats are 0.5 MB, so a block's layers fit a 2 MB L2 cache together."""
+
     def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """Returns Q values.
 
@@ -132,25 +136,40 @@ class Critic(nn.Module):
     def _forward_many(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """``forward`` for ``(N, B, act_dim)`` actions without autograd, bit-identical to it.
 
-        The same operations in the same order (``mm``, ``add_``, ``addmm``, ``relu_``), but
-        written into hidden-layer buffers kept between calls: the ``N * B`` rows (4,000 in
-        an MPO update) make megabyte-sized intermediates, and freshly allocated ones cost
-        page faults on every call.
+        The same operations on every row (``mm``, ``add_``, ``addmm``, ``relu_``, the value
+        head's ``addmm``), written into hidden-layer buffers kept between calls: the
+        ``N * B`` rows (8,000 in an MPO update with batch 100, 20,480 with batch 256) make
+        hidden layers of 8-20 MB, which should not be freshly allocated (page faults) on
+        every call. The hidden layers are computed in blocks of whole samples of about
+        ``CHUNK_ROWS`` rows, so that a block stays in the core's L2 cache from one
+        element-wise pass to the next; the last hidden layer is kept whole and the value
+        head runs once over all rows. (The 256-wide products give the same numbers per row
+        whatever the block, the 1-wide value head does not: MKL's matrix-vector kernel
+        depends on the row count. Tested against ``_forward_generic``.)
         """
         n, b, act_dim = actions.shape
-        rows = n * b
-        key = (rows, actions.dtype, actions.device, torch.is_inference_mode_enabled())
+        rows_all = n * b
+        k = max(1, min(n, self.CHUNK_ROWS // max(b, 1)))  # samples per block
+        key = (k * b, rows_all, actions.dtype, actions.device, torch.is_inference_mode_enabled())
         bufs = self._buffers_many.get(key)
         if bufs is None:
             widths = [self.w_act.shape[0]] + [layer.out_features for layer in self.torso]
-            bufs = [torch.empty(rows, w, dtype=actions.dtype, device=actions.device) for w in widths]
+            rows = [k * b] * (len(widths) - 1) + [rows_all]  # the last hidden layer whole
+            bufs = [torch.empty(r, w, dtype=actions.dtype, device=actions.device) for r, w in zip(rows, widths)]
             self._buffers_many = {key: bufs}  # one geometry at a time
-        h = torch.mm(actions.reshape(rows, act_dim), self.w_act.t(), out=bufs[0])
-        h.view(n, b, -1).add_(F.linear(obs, self.w_obs, self.b_in))
-        h.relu_()
-        for layer, buf in zip(self.torso, bufs[1:]):
-            h = torch.addmm(layer.bias, h, layer.weight.t(), out=buf).relu_()
-        out = F.linear(h, self.value.weight, self.value.bias).view(n, b)
+        flat = actions.reshape(rows_all, act_dim)
+        obs_block = F.linear(obs, self.w_obs, self.b_in)
+        w_act_t, last = self.w_act.t(), bufs[-1]
+        for first in range(0, n, k):
+            block = slice(first * b, min(first + k, n) * b)
+            m = block.stop - block.start
+            outs = [buf[:m] for buf in bufs[:-1]] + [last[block]]
+            h = torch.mm(flat[block], w_act_t, out=outs[0])
+            h.view(-1, b, h.shape[1]).add_(obs_block)  # broadcasts over the block's samples
+            h.relu_()
+            for layer, out in zip(self.torso, outs[1:]):
+                h = torch.addmm(layer.bias, h, layer.weight.t(), out=out).relu_()
+        out = F.linear(last, self.value.weight, self.value.bias).view(n, b)
         if self.return_normalizer is not None:
             out = self.return_normalizer(out)
         return out

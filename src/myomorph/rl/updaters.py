@@ -275,11 +275,15 @@ class MPOUpdater:
                 dict(params=[self.duals], lr=config.lr_dual),
             ]
         )
+        self._params = self.actor_params + self.critic_params + [self.duals]
+        self._fused_lists: list | None = None
+        self._fused_state: dict | None = None
 
     def step(self, critic_loss: torch.Tensor, actor: ActorGradients) -> None:
         """Back-propagates both objectives, clips, and takes one Adam step."""
         cfg = self.config
-        self.optimizer.zero_grad(set_to_none=True)
+        for p in self._params:
+            p.grad = None  # what ``optimizer.zero_grad(set_to_none=True)`` does
         torch.autograd.backward((critic_loss,) + actor.outputs, (None,) + actor.output_grads)
         self.duals.grad = actor.dual_grad
         if cfg.clip_critic > 0:
@@ -287,7 +291,66 @@ class MPOUpdater:
         if cfg.clip_actor > 0:  # TonicRL clips the duals with the actor's threshold too
             nn.utils.clip_grad_norm_(self.actor_params, cfg.clip_actor, foreach=True)
             nn.utils.clip_grad_norm_([self.duals], cfg.clip_actor)
-        self.optimizer.step()
+        if not self._fused_step():
+            self.optimizer.step()
+
+    def _fused_step(self) -> bool:
+        """``optimizer.step()`` without its per-call Python work, when that is exact.
+
+        Calls the kernels ``torch.optim.Adam(fused=True).step`` calls (``_foreach_add_`` on
+        the step counters, one ``_fused_adam_`` per parameter group) on the optimizer's own
+        state tensors, so the numbers and ``optimizer.state_dict()`` are the same. Returns
+        False (the caller then runs ``optimizer.step()``) until the state exists (the first
+        step creates it), when a gradient is missing, or for settings this path does not
+        cover (not fused, amsgrad, maximize, a weight decay).
+        """
+        opt = self.optimizer
+        if self._fused_lists is None or self._fused_state is not opt.state:  # load_state_dict swaps it
+            self._fused_lists = self._collect_fused_lists()
+            self._fused_state = opt.state
+        if not self._fused_lists or any(p.grad is None for p in self._params):
+            return False
+        torch._foreach_add_(self._fused_steps, 1)
+        for group, (params, exp_avgs, exp_avg_sqs, steps) in zip(opt.param_groups, self._fused_lists):
+            beta1, beta2 = group["betas"]
+            torch._fused_adam_(
+                params,
+                [p.grad for p in params],
+                exp_avgs,
+                exp_avg_sqs,
+                [],
+                steps,
+                amsgrad=False,
+                lr=group["lr"],
+                beta1=beta1,
+                beta2=beta2,
+                weight_decay=group["weight_decay"],
+                eps=group["eps"],
+                maximize=False,
+                grad_scale=None,
+                found_inf=None,
+            )
+        return True
+
+    def _collect_fused_lists(self) -> list | None:
+        lists = []
+        for group in self.optimizer.param_groups:
+            plain = group["fused"] and not (group["amsgrad"] or group["maximize"] or group["differentiable"])
+            if not plain or group["weight_decay"] != 0 or isinstance(group["lr"], torch.Tensor):
+                return None
+            states = [self.optimizer.state.get(p) for p in group["params"]]
+            if not all(s and {"step", "exp_avg", "exp_avg_sq"} <= s.keys() for s in states):
+                return None
+            lists.append(
+                (
+                    list(group["params"]),
+                    [s["exp_avg"] for s in states],
+                    [s["exp_avg_sq"] for s in states],
+                    [s["step"] for s in states],
+                )
+            )
+        self._fused_steps = [step for _, _, _, steps in lists for step in steps]
+        return lists
 
     def state_dict(self) -> dict:
         """Dual variables and optimiser state."""
@@ -298,3 +361,4 @@ class MPOUpdater:
         with torch.no_grad():
             self.duals.copy_(state["log_duals"])
         self.optimizer.load_state_dict(state["optimizer"])
+        self._fused_lists = None
