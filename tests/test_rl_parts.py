@@ -7,7 +7,7 @@ import torch
 
 from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig
-from myomorph.rl.envs import ActionRescaler, EnvGroup, flatten_packet, make_vector_env
+from myomorph.rl.envs import ActionRescaler, EnvGroup, GroupSyncVectorEnv, flatten_packet, make_vector_env
 from myomorph.rl.networks import Actor, ActorCritic, Critic
 from myomorph.rl.normalizers import MeanStd, ReturnNormalizer
 from myomorph.rl.replay import NStepReplay
@@ -69,6 +69,49 @@ def test_nstep_columns_are_independent_and_ring_wraps():
     assert replay.next_obs[0, :, 0].tolist() == [105, 105]
 
 
+def _reference_store(replay, obs, actions, next_obs, rewards, terminated, truncated):
+    """``NStepReplay.store`` as written before its whole-row fast path (index arrays always)."""
+    terminated = np.asarray(terminated, bool)
+    rewards = np.asarray(rewards, np.float32)
+    discounts = np.where(terminated, np.float32(0), replay.discount).astype(np.float32)
+    i = replay.index
+    replay.obs[i], replay.actions[i], replay.next_obs[i] = obs, actions, next_obs
+    replay.rewards[i], replay.discounts[i] = rewards, discounts
+    replay.resets[i] = terminated | np.asarray(truncated, bool)
+    extend = np.ones(replay.num_envs, bool)
+    for back in range(1, min(replay.size, replay.n_step - 1) + 1):
+        row = (i - back) % replay.rows
+        extend &= ~replay.resets[row]
+        if not extend.any():
+            break
+        cols = np.flatnonzero(extend)
+        replay.rewards[row, cols] += replay.discounts[row, cols] * rewards[cols]
+        replay.discounts[row, cols] *= discounts[cols]
+        replay.next_obs[row, cols] = next_obs[cols]
+    replay.index = (i + 1) % replay.rows
+    replay.size = min(replay.size + 1, replay.rows)
+
+
+@pytest.mark.parametrize("end_probability", [0.0, 0.02, 0.3])
+def test_nstep_store_equals_reference_bit_for_bit(end_probability):
+    rng = np.random.default_rng(3)
+    fast = NStepReplay(60, 4, 3, 2, 4, 0.97, np.random.default_rng(0))
+    ref = NStepReplay(60, 4, 3, 2, 4, 0.97, np.random.default_rng(0))
+    for _ in range(40):  # wraps the 15-row ring
+        step = (
+            rng.normal(size=(4, 3)).astype(np.float32),
+            rng.normal(size=(4, 2)).astype(np.float32),
+            rng.normal(size=(4, 3)).astype(np.float32),
+            rng.normal(size=4),
+            rng.random(4) < end_probability,
+            rng.random(4) < end_probability,
+        )
+        fast.store(*step)
+        _reference_store(ref, *step)
+    for key in NStepReplay._ARRAYS:
+        assert np.array_equal(getattr(fast, key), getattr(ref, key)), key
+
+
 def test_mark_boundary_stops_accumulation():
     replay = NStepReplay(10, 1, 1, 1, n_step=3, discount=0.5, rng=np.random.default_rng(0))
     _fill(replay, [1, 2], [None, None])
@@ -115,6 +158,23 @@ def test_mean_std_matches_numpy():
     x = torch.as_tensor(data[:5], dtype=torch.float32)
     expected = (data[:5] - data.mean(0)) / data.std(0)
     np.testing.assert_allclose(norm(x).numpy(), expected, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("rows", [1, 10, 257])
+def test_mean_std_record_is_bit_identical_to_numpy_mean_and_var(rows):
+    """``record`` merges numpy's own batch mean and var (ddof 0) times the count, bit for bit."""
+    from myomorph.rl.normalizers import _merge
+
+    rng = np.random.default_rng(rows)
+    norm = MeanStd((26,))
+    count, mean, m2 = 0, np.zeros(26), np.zeros(26)
+    for _ in range(5):
+        batch = rng.normal(rng.normal(size=26), 10.0 ** rng.uniform(-3, 3, 26), size=(rows, 26)).astype(np.float32)
+        norm.record(batch)
+        values = batch.astype(np.float64)
+        count, mean, m2 = _merge(count, mean, m2, rows, values.mean(axis=0), values.var(axis=0) * rows)
+        assert norm._new_count == count
+        assert np.array_equal(norm._new_mean, mean) and np.array_equal(norm._new_m2, m2)
 
 
 def test_mean_std_floor_clip_and_state():
@@ -353,3 +413,27 @@ def test_vector_env_layout_and_seeds():
         np.testing.assert_array_equal(packet["obs"], again["obs"])
     finally:
         envs.close()
+
+
+def test_group_vector_env_step_equals_sync_vector_env():
+    """The copy-free in-process step returns what gymnasium's SyncVectorEnv returns."""
+    kwargs = {"max_episode_steps": 4}  # episode ends (auto-resets inside the group) every 4 steps
+    fast = make_vector_env("Pendulum-v1", parallel=1, sequential=3, env_kwargs=kwargs)
+    plain = gym.vector.SyncVectorEnv([lambda: EnvGroup("Pendulum-v1", 3, kwargs)])
+    assert isinstance(fast, GroupSyncVectorEnv)
+    try:
+        for envs in (fast, plain):
+            envs.reset(seed=[5])
+        rng = np.random.default_rng(0)
+        for _ in range(10):
+            actions = rng.uniform(-1, 1, (1, 3, 1)).astype(np.float32)
+            got, want = fast.step(actions), plain.step(actions)
+            assert got[0].keys() == want[0].keys()
+            for key in want[0]:
+                assert got[0][key].dtype == want[0][key].dtype, key
+                np.testing.assert_array_equal(got[0][key], want[0][key])
+            assert not got[2].any() and not got[3].any()
+        assert fast.call("picklable") == plain.call("picklable")
+    finally:
+        fast.close()
+        plain.close()

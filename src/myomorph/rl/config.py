@@ -106,7 +106,7 @@ class MPOConfig:
 
     # --- environments and runtime -----------------------------------------------------------
     parallel: int = 20
-    """Worker processes (``AsyncVectorEnv``); 1 runs in-process (``SyncVectorEnv``)."""
+    """Worker processes (``AsyncVectorEnv``); 1 runs in-process (a ``SyncVectorEnv``)."""
     sequential: int = 10
     """Environments stepped in turn inside each worker; total envs = parallel * sequential."""
     env_state: str = "auto"

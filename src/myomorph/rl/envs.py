@@ -7,7 +7,8 @@ env, the observation to act from, the true next observation (the *final* one whe
 ended), the reward and the termination and truncation flags. The group itself never ends, so
 the surrounding Gymnasium vector env never auto-resets and its autoreset convention does not
 matter. P groups run in a ``gymnasium.vector.AsyncVectorEnv`` (shared memory) when P > 1 and
-in a ``SyncVectorEnv`` (in-process) when P == 1.
+in-process when P == 1 (:class:`GroupSyncVectorEnv`, a ``SyncVectorEnv`` without per-step
+copies).
 """
 
 from __future__ import annotations
@@ -162,6 +163,26 @@ class EnvGroup(gym.Env):
             env.close()
 
 
+class GroupSyncVectorEnv(gym.vector.SyncVectorEnv):
+    """The in-process vector env over one :class:`EnvGroup`, stepped without per-step copies.
+
+    ``SyncVectorEnv.step`` copies every packet twice (into its batched buffers, then a deep
+    copy of those) and checks for auto-resets, which an ``EnvGroup`` never needs: it resets
+    its envs itself and its packet arrays are freshly allocated every step. This ``step``
+    returns the group's packet arrays with a leading axis of 1, the same values and dtypes
+    ``SyncVectorEnv`` returns; ``reset``, ``call``, ``set_attr`` and ``close`` are
+    ``SyncVectorEnv``'s.
+    """
+
+    def step(self, actions: np.ndarray):
+        """Steps the group with ``actions[0]``; returns batched (leading axis 1) results."""
+        if len(self.envs) != 1 or not isinstance(self.envs[0], EnvGroup):
+            return super().step(actions)
+        packet, reward, terminated, truncated, _ = self.envs[0].step(np.asarray(actions)[0])
+        batched = {key: value[None] for key, value in packet.items()}
+        return batched, np.array([reward]), np.array([terminated]), np.array([truncated]), {}
+
+
 def make_vector_env(
     env: EnvSpec, parallel: int, sequential: int, env_kwargs: dict[str, Any] | None = None, context: str | None = None
 ) -> gym.vector.VectorEnv:
@@ -179,7 +200,7 @@ def make_vector_env(
     """
     fns = [lambda: EnvGroup(env, sequential, env_kwargs) for _ in range(parallel)]
     if parallel == 1:
-        return gym.vector.SyncVectorEnv(fns)
+        return GroupSyncVectorEnv(fns)
     return gym.vector.AsyncVectorEnv(fns, shared_memory=True, context=context)
 
 

@@ -52,13 +52,16 @@ class MeanStd:
     def record(self, values: np.ndarray) -> None:
         """Accumulates a batch of observations of shape ``(batch, *shape)``."""
         values = np.asarray(values, np.float64).reshape((-1,) + self.shape)
+        n = len(values)
+        # numpy.mean and numpy.var (ddof 0) of the batch, computed as numpy computes them (a
+        # sum, then a division by the count; the var from the same mean) but sharing the mean:
+        # bit-identical to ``values.mean(0)`` and ``values.var(0)`` (tested), at half the cost.
+        mean = np.add.reduce(values, axis=0) / n
+        deviations = values - mean
+        np.multiply(deviations, deviations, out=deviations)
+        var = np.add.reduce(deviations, axis=0) / n
         self._new_count, self._new_mean, self._new_m2 = _merge(
-            self._new_count,
-            self._new_mean,
-            self._new_m2,
-            len(values),
-            values.mean(axis=0),
-            values.var(axis=0) * len(values),
+            self._new_count, self._new_mean, self._new_m2, n, mean, var * n
         )
 
     def update(self) -> None:

@@ -102,6 +102,11 @@ class NStepReplay:
         for back in range(1, min(self.size, self.n_step - 1) + 1):
             row = (i - back) % self.rows
             extend &= ~self.resets[row]
+            if extend.all():  # the common case: whole rows, no index arrays (same numbers)
+                self.rewards[row] += self.discounts[row] * rewards
+                self.discounts[row] *= discounts
+                self.next_obs[row] = next_obs
+                continue
             if not extend.any():
                 break
             cols = np.flatnonzero(extend)
