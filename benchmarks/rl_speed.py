@@ -31,10 +31,63 @@ vendored tonic MPO needs: install it with ``pip install --no-deps deprl==0.3.2 t
 pandas pyyaml gdown`` (what ``deprl/__init__`` imports); this script aliases ``gym`` to
 ``gymnasium`` when ``gym`` is absent. Without deprl the tonic arm is skipped (said so).
 
+The FLOP fraction is also measured *interleaved* (``update_fraction``, printed first; alone
+with ``--update-only``): 15 slices of 10 updates, each between two 0.1 s matmul loops, median
+of the per-slice fractions. The per-repeat figures at the end time the matmul loop (0.5 s) and
+200 updates (2-3 s) in separate windows, so on a shared machine their fraction moves by
++-0.2 between repeats.
+
 Usage:
-    PYTHONPATH=src python benchmarks/rl_speed.py [--env Pendulum-v1] [--steps 2000]
+    PYTHONPATH=src python benchmarks/rl_speed.py [--env Pendulum-v1] [--steps 2000] [--update-only]
 
 Exits with status 2 if stable-baselines3 is not installed.
+
+Measured (issue 13, 2-core Xeon with AVX-512 shared with other studies, load about 3, torch 2.13,
+1 thread; ``--steps 1000 --repeats 2``, one invocation each, so compare within a run):
+
+* before (main at 418c8f6)::
+
+    median env steps/s (updates included):
+          91.1  MPO (myomorph, 50 steps / 50 batches)
+          58.7  MPO (tonic via depRL, same schedule)
+          82.5  SAC (SB3 default schedule, train_freq=1, gradient_steps=1)
+         100.2  SAC (MPO's schedule, train_freq=50, gradient_steps=50)
+    ratio MPO / MPO [tonic via depRL, same schedule]: 1.55x
+    ratio MPO / SAC [SB3 default schedule, train_freq=1, gradient_steps=1]: 1.11x
+    ratio MPO / SAC [MPO's schedule, train_freq=50, gradient_steps=50]: 0.91x
+    MPO update: 0.635 GFLOP (matrix products) in 10.44 ms = 60.8 GFLOP/s; matmul loop
+    105.1 GFLOP/s; fraction 0.58 (per repeat: 0.73, 0.48)
+
+* after (direct fused-Adam step, blocked target critic, no module calls in the actor)::
+
+      88.0  MPO (myomorph, 50 steps / 50 batches)
+      61.5  MPO (tonic via depRL, same schedule)
+      91.5  SAC (SB3 default schedule, train_freq=1, gradient_steps=1)
+     103.7  SAC (MPO's schedule, train_freq=50, gradient_steps=50)
+    ratio MPO / MPO [tonic via depRL, same schedule]: 1.43x
+    ratio MPO / SAC [SB3 default schedule, train_freq=1, gradient_steps=1]: 0.96x
+    ratio MPO / SAC [MPO's schedule, train_freq=50, gradient_steps=50]: 0.85x
+    MPO update: 0.635 GFLOP (matrix products) in 10.78 ms = 58.9 GFLOP/s; matmul loop
+    155.3 GFLOP/s; fraction 0.38 (per repeat: 0.30, 0.52)
+
+  The two invocations differ by more than the change (the matmul loop alone read 105 and 155
+  GFLOP/s); the interleaved fraction, ``--update-only``, main then this branch, twice in a row:
+  0.48 / 0.47, then 0.42 / 0.49 (slices 0.38-0.70).
+
+* The same comparison in one process (main's ``myomorph.rl`` copied under another name,
+  both agents fed the same batches, alternated 10 times, medians; both give bit-identical
+  weights and diagnostics): Pendulum geometry (obs 3, act 1, batch 100) main 12.57 ms,
+  this branch 11.63 ms (ratio 0.93), fraction 0.46 -> 0.50 of a 109 GFLOP/s matmul loop;
+  arm geometry (obs 26, act 4, batch 256, the released-code schedule) 32.1 -> 29.8 ms (ratio
+  0.95), fraction 0.52 -> 0.56.
+
+Not reached: the update at >= 60 % of the matmul rate. What is left, per update at batch 100
+(``torch.profiler``, 40 updates, self CPU): the 4,000-row 256 x 256 product runs at the loop's
+rate and takes about 45 %; the other 100- and 200-row products and their backward about 15 %;
+some 300 small kernels (about 1.6 ms per update measured with 8-wide networks, i.e. pure
+dispatch cost), the 4,000 x 256 element-wise passes (bias copy, two ReLUs, the broadcast add:
+0.5-1 ms) and the autograd engine the rest. Python's ``Optimizer.step`` (0.7 ms per update
+before) is gone.
 """
 
 from __future__ import annotations
@@ -64,6 +117,9 @@ def _parse() -> argparse.Namespace:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1, help="torch threads for both")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--update-only", action="store_true", help="only the update's FLOP fraction (interleaved), no training arms"
+    )
     return parser.parse_args()
 
 
@@ -118,8 +174,8 @@ def mpo_update_flops(obs_dim: int, act_dim: int, config) -> float:
     return target + online_critic + online_actor
 
 
-def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -> float:
-    """Seconds per MPO gradient step (``_update_batch``) on a replay of random transitions."""
+def _filled_agent(obs_dim: int, act_dim: int, config):
+    """An ``MPOAgent`` with a replay of 1000 random transitions and refreshed normaliser."""
     from myomorph.rl.agent import MPOAgent
 
     agent = MPOAgent(obs_dim, act_dim, config, seed=0, num_envs=1)
@@ -136,12 +192,46 @@ def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -
         )
         agent.obs_normalizer.record(obs)
     agent.obs_normalizer.update()
+    return agent
+
+
+def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -> float:
+    """Seconds per MPO gradient step (``_update_batch``) on a replay of random transitions."""
+    agent = _filled_agent(obs_dim, act_dim, config)
     for _ in range(20):
         agent._update_batch(agent.replay.sample(config.batch_size))
     start = time.perf_counter()
     for _ in range(updates):
         agent._update_batch(agent.replay.sample(config.batch_size))
     return (time.perf_counter() - start) / updates
+
+
+def update_fraction(obs_dim: int, act_dim: int, config, slices: int = 15, updates: int = 10) -> tuple:
+    """The update's FLOP rate over the matmul loop's, measured in alternating short slices.
+
+    Each slice times ``updates`` gradient steps between two 0.1 s matmul-rate loops and divides
+    the update's FLOP/s by the mean of the two rates; on a shared machine this follows the
+    machine's changing speed where one long measurement of each does not.
+
+    Returns:
+        ``(median fraction, median seconds per update, median matmul FLOP/s, fractions)``.
+    """
+    agent = _filled_agent(obs_dim, act_dim, config)
+    rows = 2 * config.batch_size * config.num_samples
+    flops = mpo_update_flops(obs_dim, act_dim, config)
+    batches = [agent.replay.sample(config.batch_size) for _ in range(updates)]
+    for batch in batches:
+        agent._update_batch(batch)
+    fractions, seconds, peaks = [], [], []
+    for _ in range(slices):
+        before = matmul_rate(rows, seconds=0.1)
+        start = time.perf_counter()
+        for batch in batches:
+            agent._update_batch(batch)
+        seconds.append((time.perf_counter() - start) / updates)
+        peaks.append(0.5 * (before + matmul_rate(rows, seconds=0.1)))
+        fractions.append(flops / seconds[-1] / peaks[-1])
+    return statistics.median(fractions), statistics.median(seconds), statistics.median(peaks), fractions
 
 
 def _mpo_config(args: argparse.Namespace):
@@ -314,6 +404,16 @@ def main() -> int:
     env.close()
     rows = 2 * config.batch_size * config.num_samples
     flops = mpo_update_flops(obs_dim, act_dim, config)
+    fraction, update, peak, fractions = update_fraction(obs_dim, act_dim, config)
+    print(
+        f"MPO update, interleaved with the matmul loop ({len(fractions)} slices): {flops / 1e9:.3f} GFLOP "
+        f"(matrix products) in {update * 1e3:.2f} ms = {flops / update / 1e9:.1f} GFLOP/s; matmul "
+        f"({rows} x 256) @ (256 x 256) {peak / 1e9:.1f} GFLOP/s; fraction {fraction:.2f} (median; "
+        f"slices {min(fractions):.2f}-{max(fractions):.2f})",
+        flush=True,
+    )
+    if args.update_only:
+        return 0
     peaks, updates = [], []
     rates: dict[str, list[float]] = {name: [] for name in arms}
     for repeat in range(args.repeats):

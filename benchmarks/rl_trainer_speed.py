@@ -107,7 +107,7 @@ def trainer_rate(args: argparse.Namespace, updates: bool) -> float:
     return args.steps / (float(rows[-1]["time"]) - float(rows[0]["time"]))
 
 
-def update_seconds(args: argparse.Namespace, blocks: int = 2) -> float:
+def update_seconds(args: argparse.Namespace, blocks: int = 4) -> float:
     """Seconds of one ``MPOAgent.update()`` (30 batches of 256) on a replay of env transitions."""
     import gymnasium as gym
 
