@@ -21,6 +21,45 @@ steps and single-row inferences cost, ``test_episodes * 1000`` steps per epoch.
 
 Usage:
     PYTHONPATH=src python benchmarks/rl_trainer_speed.py [--steps 3000] [--repeats 2]
+
+Measured (issue 13; 2-core Xeon shared with other studies, load 3-4.5, ``--steps 3000
+--repeats 2``; each arm runs in its own window, so the per-step differences "the rest" are
+within the noise, read the ratios):
+
+* main at 418c8f6::
+
+         27906 steps/s      35.8 us  raw env
+          9715 steps/s     102.9 us  trainer, no updates
+          1409 steps/s     709.6 us  update only (per 1000 steps)
+          1332 steps/s     750.9 us  trainer
+    trainer overhead without updates: 67.1 us per step = 187.3% of the raw env step
+
+  (a second invocation: 49.3 / 107.9 / 908.7 / 963.0 us, overhead 119 %, updates 94 % of
+  the trainer's time)
+
+* this branch (copy-free in-process vector env, whole-row n-step writes, cheaper normaliser
+  record, no module calls in the actor)::
+
+         34925 steps/s      28.6 us  raw env
+         14132 steps/s      70.8 us  trainer, no updates
+          1327 steps/s     753.6 us  update only (per 1000 steps)
+          1530 steps/s     653.7 us  trainer
+    trainer overhead without updates: 42.1 us per step = 147.1% of the raw env step
+
+  (a second invocation, load 4.5: 39.7 / 89.5 / 843.5 / 1042.5 us, overhead 125 %)
+
+* In one process (20 alternating slices of 500 env steps; main's ``myomorph.rl`` copied
+  under another name, with gymnasium's ``SyncVectorEnv`` as main builds it): raw env 43.6 us
+  per step, main's trainer loop 116.0 us (overhead 166 % of the raw step), this branch's
+  94.3 us (121 %); branch / main loop time 0.84.
+
+What is left of the overhead, per 10-env vector step (about 400 us beyond the raw env's
+10 steps): the policy's inference (16 torch operations on 10 rows, 80-110 us alone, about
+190 us inside the loop, where the env's code has evicted torch's from the caches), the
+group's packet assignments (about 30 us), the replay write (15-40 us) and the normaliser
+record (10-20 us). With updates this is 4-6 % of the trainer's time; "a few percent beyond
+the raw env step" is not reached (it would need the policy evaluated without torch's
+per-operation cost, which changes the numbers).
 """
 
 from __future__ import annotations
