@@ -56,6 +56,32 @@ def test_blocked_many_sample_critic_equals_generic_for_any_block(chunk_rows):
     assert torch.equal(fast, critic._forward_generic(obs, actions).detach())
 
 
+@pytest.mark.parametrize(
+    "obs_dim,act_dim,sizes,batch",
+    [(3, 1, (256, 256), 100), (26, 4, (256, 256), 256), (5, 2, (8,), 7), (6, 3, (64, 32, 16), 33)],
+)
+def test_manual_critic_gradients_equal_autograd(obs_dim, act_dim, sizes, batch):
+    torch.manual_seed(0)
+    critic = Critic(obs_dim, act_dim, sizes)
+    obs, actions, targets = torch.randn(batch, obs_dim), torch.randn(batch, act_dim), 5 * torch.randn(batch)
+    values = critic(obs, actions)
+    loss = torch.nn.functional.mse_loss(values, targets)
+    loss.backward()
+    manual_values, manual_loss, grads = critic.mse_gradients(obs, actions, targets)
+    assert torch.equal(manual_values, values.detach()) and torch.equal(manual_loss, loss.detach())
+    params = list(critic.parameters())
+    assert len(grads) == len(params)
+    for param, grad in zip(params, grads):
+        assert torch.equal(grad, param.grad) and grad.is_contiguous()
+
+
+def test_manual_critic_gradients_refuse_other_critics():
+    critic = Critic(3, 1, (8,), return_normalizer=ReturnNormalizer(0.99))
+    assert not critic.has_manual_gradients
+    with pytest.raises(ValueError, match="mse_gradients"):
+        critic.mse_gradients(torch.zeros(2, 3), torch.zeros(2, 1), torch.zeros(2))
+
+
 def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
     """``MPOAgent._update_batch`` as written before the fast paths (the reference)."""
     cfg, dev = agent.config, agent.device
@@ -140,6 +166,7 @@ def test_update_equals_reference_implementation(overrides):
         for key in info_ref:
             assert torch.equal(info_fast[key], info_ref[key]), key
     assert fast.updater._fused_lists  # the direct fused-Adam path ran
+    assert fast.critic_updater.has_manual_gradients == (not fast.config.return_normalizer)
     for (name, a), b in zip(fast.model.state_dict().items(), ref.model.state_dict().values()):
         assert torch.equal(a, b), name
     assert torch.equal(fast.actor_updater.log_duals, ref.actor_updater.log_duals)

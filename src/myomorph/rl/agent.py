@@ -160,9 +160,13 @@ class MPOAgent:
                 values = model.target_critic(obs, acts)
             targets = ExpectedSarsaUpdater.targets(t["rewards"], t["discounts"], next_values)
         targets = targets.clone()  # an inference tensor cannot be saved for backward
-        critic_loss, info = self.critic_updater.loss(obs, t["actions"], targets)
+        critic_loss, critic_grads = None, None
+        if self.critic_updater.has_manual_gradients:  # autograd's numbers without its graph
+            critic_grads, info = self.critic_updater.gradients(obs, t["actions"], targets)
+        else:
+            critic_loss, info = self.critic_updater.loss(obs, t["actions"], targets)
         actor = self.actor_updater.gradients(obs, acts, values, loc, scale)
-        self.updater.step(critic_loss, actor)
+        self.updater.step(critic_loss, actor, critic_grads)
         info.update(actor.info)
         model.update_targets(cfg.target_coeff)
         return info

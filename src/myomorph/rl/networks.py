@@ -123,6 +123,45 @@ class Critic(nn.Module):
             return self._forward_many(obs, actions)
         return self._forward_generic(obs, actions)
 
+    @property
+    def has_manual_gradients(self) -> bool:
+        """Whether ``mse_gradients`` applies (ReLU torso, no return normaliser)."""
+        return self._relu and self.return_normalizer is None
+
+    @torch.no_grad()
+    def mse_gradients(
+        self, obs: torch.Tensor, actions: torch.Tensor, targets: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]:
+        """``F.mse_loss(self(obs, actions), targets)`` and its parameter gradients, without autograd.
+
+        The forward is ``_forward_generic``'s operations; the backward calls the kernels
+        autograd calls for them (``mse_loss_backward``, ``mm`` and ``sum`` per linear layer,
+        ``threshold_backward`` per ReLU), so the values equal ``loss.backward()``'s bit for
+        bit (tested), without building and walking a graph. Needs ``has_manual_gradients``.
+
+        Returns:
+            ``(values (B,), loss, gradients in the order of self.parameters())``.
+        """
+        if not self.has_manual_gradients:
+            raise ValueError("Critic.mse_gradients needs a ReLU torso and no return normaliser")
+        h = F.linear(actions, self.w_act)
+        h += F.linear(obs, self.w_obs, self.b_in)
+        hidden = [F.relu(h, inplace=True)]
+        for layer in self.torso:
+            hidden.append(F.relu(F.linear(hidden[-1], layer.weight, layer.bias), inplace=True))
+        values = F.linear(hidden[-1], self.value.weight, self.value.bias).squeeze(-1)
+        loss = F.mse_loss(values, targets)
+        grad = torch.ops.aten.mse_loss_backward(torch.ones_like(loss), values, targets, 1).unsqueeze(-1)
+        grads = [grad.t().mm(hidden[-1]), grad.sum(0)]  # value head: weight, bias
+        grad = grad.mm(self.value.weight)
+        for layer, inputs, outputs in zip(reversed(self.torso), reversed(hidden[:-1]), reversed(hidden[1:])):
+            grad = torch.ops.aten.threshold_backward(grad, outputs, 0)
+            grads[:0] = [grad.t().mm(inputs), grad.sum(0)]
+            grad = grad.mm(layer.weight)
+        grad = torch.ops.aten.threshold_backward(grad, hidden[0], 0)
+        grads[:0] = [grad.t().mm(obs), grad.t().mm(actions), grad.sum(0)]  # w_obs, w_act, b_in
+        return values, loss, grads
+
     def _forward_generic(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         h = F.linear(actions, self.w_act)
         h += F.linear(obs, self.w_obs, self.b_in)  # broadcasts over a leading sample axis

@@ -253,6 +253,19 @@ class ExpectedSarsaUpdater:
         loss = F.mse_loss(values, targets)
         return loss, dict(critic_loss=loss.detach(), q=values.detach().mean())
 
+    @property
+    def has_manual_gradients(self) -> bool:
+        """Whether ``gradients`` applies to this critic (see ``Critic.mse_gradients``)."""
+        return self.critic.has_manual_gradients
+
+    def gradients(
+        self, obs: torch.Tensor, actions: torch.Tensor, targets: torch.Tensor
+    ) -> tuple[list[torch.Tensor], dict[str, torch.Tensor]]:
+        """The gradients of ``loss`` (bit-identical to its ``backward()``) and its diagnostics,
+        without autograd; for ``MPOUpdater.step(None, actor, critic_grads)``."""
+        values, loss, grads = self.critic.mse_gradients(obs, actions, targets)
+        return grads, dict(critic_loss=loss, q=values.mean())
+
 
 class MPOUpdater:
     """Applies one combined gradient step to the critic, the actor and the duals.
@@ -279,12 +292,29 @@ class MPOUpdater:
         self._fused_lists: list | None = None
         self._fused_state: dict | None = None
 
-    def step(self, critic_loss: torch.Tensor, actor: ActorGradients) -> None:
-        """Back-propagates both objectives, clips, and takes one Adam step."""
+    def step(
+        self,
+        critic_loss: torch.Tensor | None,
+        actor: ActorGradients,
+        critic_grads: list[torch.Tensor] | None = None,
+    ) -> None:
+        """Back-propagates both objectives, clips, and takes one Adam step.
+
+        Args:
+            critic_loss: the critic's loss (with its graph), or None when ``critic_grads``
+                are given instead.
+            actor: the actor's outputs and their gradients, and the duals' gradient.
+            critic_grads: the critic's parameter gradients (``ExpectedSarsaUpdater.gradients``).
+        """
         cfg = self.config
         for p in self._params:
             p.grad = None  # what ``optimizer.zero_grad(set_to_none=True)`` does
-        torch.autograd.backward((critic_loss,) + actor.outputs, (None,) + actor.output_grads)
+        if critic_grads is None:
+            torch.autograd.backward((critic_loss,) + actor.outputs, (None,) + actor.output_grads)
+        else:
+            torch.autograd.backward(actor.outputs, actor.output_grads)
+            for p, grad in zip(self.critic_params, critic_grads, strict=True):
+                p.grad = grad
         self.duals.grad = actor.dual_grad
         if cfg.clip_critic > 0:
             nn.utils.clip_grad_norm_(self.critic_params, cfg.clip_critic, foreach=True)
