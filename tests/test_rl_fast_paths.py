@@ -18,7 +18,7 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig
-from myomorph.rl.networks import Critic
+from myomorph.rl.networks import Actor, Critic
 from myomorph.rl.normalizers import ReturnNormalizer
 from myomorph.rl.updaters import ExpectedSarsaUpdater
 
@@ -75,6 +75,31 @@ def test_manual_critic_gradients_equal_autograd(obs_dim, act_dim, sizes, batch):
         assert torch.equal(grad, param.grad) and grad.is_contiguous()
 
 
+@pytest.mark.parametrize(
+    "obs_dim,act_dim,sizes,batch,std_range",
+    [
+        (3, 1, (256, 256), 100, (1e-4, 1.0)),
+        (26, 4, (256, 256), 256, (1e-4, 1.0)),
+        (5, 2, (8,), 7, (0.3, 0.6)),  # many stds clamped at both ends
+        (6, 3, (64, 32, 16), 33, (0.2, 0.9)),
+    ],
+)
+def test_manual_actor_gradients_equal_autograd(obs_dim, act_dim, sizes, batch, std_range):
+    torch.manual_seed(0)
+    actor = Actor(obs_dim, act_dim, sizes, std_min=std_range[0], std_max=std_range[1])
+    obs = 3 * torch.randn(batch, obs_dim)
+    grad_loc, grad_scale = torch.randn(batch, act_dim), torch.randn(batch, act_dim)
+    loc, scale = actor(obs)
+    torch.autograd.backward((loc, scale), (grad_loc, grad_scale))
+    manual_loc, manual_scale, cache = actor.forward_cached(obs)
+    assert torch.equal(manual_loc, loc.detach()) and torch.equal(manual_scale, scale.detach())
+    grads = actor.output_gradients(cache, grad_loc, grad_scale)
+    params = list(actor.parameters())
+    assert len(grads) == len(params)
+    for param, grad in zip(params, grads):
+        assert torch.equal(grad, param.grad)
+
+
 def test_manual_critic_gradients_refuse_other_critics():
     critic = Critic(3, 1, (8,), return_normalizer=ReturnNormalizer(0.99))
     assert not critic.has_manual_gradients
@@ -106,7 +131,7 @@ def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
             values = model.target_critic._forward_generic(obs, acts)
         targets = ExpectedSarsaUpdater.targets(t["rewards"], t["discounts"], next_values)
     critic_loss, info = agent.critic_updater.loss(obs, t["actions"], targets)
-    actor = agent.actor_updater.gradients(obs, acts, values, loc, scale)
+    actor = agent.actor_updater.gradients(obs, acts, values, loc, scale)  # autograd outputs
     _reference_step(agent.updater, critic_loss, actor)
     info.update(actor.info)
     model.update_targets(cfg.target_coeff)
@@ -153,6 +178,7 @@ def _filled_agent(obs_dim, act_dim, **overrides):
         dict(critic_num_samples=5),
         dict(return_normalizer=True, num_samples=4, critic_num_samples=4),
         dict(clip_actor=1e-3, clip_critic=1e-2),
+        dict(activation="tanh"),  # no manual backward: autograd for both networks
     ],
 )
 def test_update_equals_reference_implementation(overrides):
@@ -166,7 +192,9 @@ def test_update_equals_reference_implementation(overrides):
         for key in info_ref:
             assert torch.equal(info_fast[key], info_ref[key]), key
     assert fast.updater._fused_lists  # the direct fused-Adam path ran
-    assert fast.critic_updater.has_manual_gradients == (not fast.config.return_normalizer)
+    relu = fast.config.activation == "relu"
+    assert fast.critic_updater.has_manual_gradients == (relu and not fast.config.return_normalizer)
+    assert fast.actor_updater.actor.has_manual_gradients == relu
     for (name, a), b in zip(fast.model.state_dict().items(), ref.model.state_dict().values()):
         assert torch.equal(a, b), name
     assert torch.equal(fast.actor_updater.log_duals, ref.actor_updater.log_duals)

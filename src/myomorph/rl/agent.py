@@ -165,7 +165,7 @@ class MPOAgent:
             critic_grads, info = self.critic_updater.gradients(obs, t["actions"], targets)
         else:
             critic_loss, info = self.critic_updater.loss(obs, t["actions"], targets)
-        actor = self.actor_updater.gradients(obs, acts, values, loc, scale)
+        actor = self.actor_updater.gradients(obs, acts, values, loc, scale, manual=True)
         self.updater.step(critic_loss, actor, critic_grads)
         info.update(actor.info)
         model.update_targets(cfg.target_coeff)

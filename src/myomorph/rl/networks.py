@@ -56,6 +56,7 @@ class Actor(nn.Module):
         self.scale = nn.Linear(widths[-1], act_dim)
         self.std_min, self.std_max = std_min, std_max
         self._act = _activation(activation)
+        self._act_name = activation
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Returns the mean and std of the action distribution for normalised ``obs``."""
@@ -65,6 +66,52 @@ class Actor(nn.Module):
         loc = torch.tanh(F.linear(h, self.loc.weight, self.loc.bias))
         scale = F.softplus(F.linear(h, self.scale.weight, self.scale.bias)).clamp(self.std_min, self.std_max)
         return loc, scale
+
+    @property
+    def has_manual_gradients(self) -> bool:
+        """Whether ``forward_cached`` / ``output_gradients`` apply (ReLU torso)."""
+        return self._act_name == "relu"
+
+    @torch.no_grad()
+    def forward_cached(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, tuple]:
+        """``forward`` without autograd, also returning what ``output_gradients`` needs."""
+        hidden = [obs]
+        for layer in self.torso:
+            hidden.append(F.relu(F.linear(hidden[-1], layer.weight, layer.bias), inplace=True))
+        h = hidden[-1]
+        loc = torch.tanh(F.linear(h, self.loc.weight, self.loc.bias))
+        pre_scale = F.linear(h, self.scale.weight, self.scale.bias)
+        softplus = F.softplus(pre_scale)
+        return loc, softplus.clamp(self.std_min, self.std_max), (hidden, loc, pre_scale, softplus)
+
+    @torch.no_grad()
+    def output_gradients(self, cache: tuple, grad_loc: torch.Tensor, grad_scale: torch.Tensor) -> list[torch.Tensor]:
+        """Parameter gradients for given gradients of ``(loc, scale)``, without autograd.
+
+        Calls the kernels autograd calls for ``forward``'s operations (``tanh_backward``,
+        the clamp's mask, ``softplus_backward``, ``mm`` and ``sum`` per linear layer,
+        ``threshold_backward`` per ReLU; the torso's output gradient is the sum of the two
+        heads'), so the values equal ``torch.autograd.backward((loc, scale), (grad_loc,
+        grad_scale))``'s bit for bit (tested). ``cache`` is ``forward_cached``'s.
+
+        Returns:
+            The gradients in the order of ``self.parameters()``.
+        """
+        hidden, loc, pre_scale, softplus = cache
+        h = hidden[-1]
+        inside = (softplus >= self.std_min).logical_and_(softplus <= self.std_max)
+        grad_softplus = torch.where(inside, grad_scale, torch.zeros((), dtype=grad_scale.dtype))
+        grad_pre_scale = torch.ops.aten.softplus_backward(grad_softplus, pre_scale, 1.0, 20.0)
+        grad_pre_loc = torch.ops.aten.tanh_backward(grad_loc, loc)
+        heads = [grad_pre_loc.t().mm(h), grad_pre_loc.sum(0), grad_pre_scale.t().mm(h), grad_pre_scale.sum(0)]
+        grad = grad_pre_loc.mm(self.loc.weight) + grad_pre_scale.mm(self.scale.weight)
+        torso: list[torch.Tensor] = []
+        for i in range(len(self.torso) - 1, -1, -1):
+            grad = torch.ops.aten.threshold_backward(grad, hidden[i + 1], 0)
+            torso[:0] = [grad.t().mm(hidden[i]), grad.sum(0)]
+            if i > 0:
+                grad = grad.mm(self.torso[i].weight)
+        return torso + heads
 
 
 class Critic(nn.Module):

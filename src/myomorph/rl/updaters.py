@@ -89,16 +89,20 @@ class ActorGradients:
     """Output of ``MPOActorUpdater.gradients``.
 
     Attributes:
-        outputs: the actor's ``(loc, scale)`` for the batch (attached to its graph).
+        outputs: the actor's ``(loc, scale)`` for the batch (attached to its graph, unless
+            ``param_grads`` are given).
         output_grads: d loss / d ``(loc, scale)``, to back-propagate through the actor.
         dual_grad: d loss / d ``log_duals``.
         info: detached diagnostics.
+        param_grads: the actor's parameter gradients, already back-propagated without
+            autograd (``gradients(..., manual=True)``), or None.
     """
 
     outputs: tuple[torch.Tensor, torch.Tensor]
     output_grads: tuple[torch.Tensor, torch.Tensor]
     dual_grad: torch.Tensor
     info: dict[str, torch.Tensor]
+    param_grads: list[torch.Tensor] | None = None
 
 
 class MPOActorUpdater:
@@ -157,6 +161,7 @@ class MPOActorUpdater:
         values: torch.Tensor,
         target_loc: torch.Tensor,
         target_scale: torch.Tensor,
+        manual: bool = False,
     ) -> ActorGradients:
         """Clamps the duals, then computes the gradients of one MPO step.
 
@@ -166,12 +171,19 @@ class MPOActorUpdater:
             values: their target-critic values ``(N, B)``.
             target_loc: target policy mean ``(B, act_dim)``.
             target_scale: target policy std ``(B, act_dim)``.
+            manual: back-propagate through the actor here, without autograd
+                (``Actor.output_gradients``, bit-identical), and return ``param_grads``;
+                ignored unless ``actor.has_manual_gradients``.
 
         Returns:
             The actor outputs with their gradients, the dual gradient and diagnostics.
         """
         cfg = self.config
-        loc, scale = self.actor(obs)
+        manual = manual and self.actor.has_manual_gradients
+        if manual:
+            loc, scale, cache = self.actor.forward_cached(obs)
+        else:
+            loc, scale = self.actor(obs)
         with torch.no_grad():
             duals = self.log_duals
             duals.clamp_(min=cfg.min_log_dual)
@@ -224,7 +236,8 @@ class MPOActorUpdater:
         )
         if cfg.action_penalization:
             info["penalty_temperature"] = positive[1]
-        return ActorGradients((loc, scale), (grad_mu, grad_sigma), dual_grad, info)
+        param_grads = self.actor.output_gradients(cache, grad_mu, grad_sigma) if manual else None
+        return ActorGradients((loc, scale), (grad_mu, grad_sigma), dual_grad, info, param_grads)
 
 
 class ExpectedSarsaUpdater:
@@ -309,12 +322,20 @@ class MPOUpdater:
         cfg = self.config
         for p in self._params:
             p.grad = None  # what ``optimizer.zero_grad(set_to_none=True)`` does
+        roots, root_grads = [], []
         if critic_grads is None:
-            torch.autograd.backward((critic_loss,) + actor.outputs, (None,) + actor.output_grads)
+            roots, root_grads = [critic_loss], [None]
         else:
-            torch.autograd.backward(actor.outputs, actor.output_grads)
             for p, grad in zip(self.critic_params, critic_grads, strict=True):
                 p.grad = grad
+        if actor.param_grads is None:
+            roots += actor.outputs
+            root_grads += actor.output_grads
+        else:
+            for p, grad in zip(self.actor_params, actor.param_grads, strict=True):
+                p.grad = grad
+        if roots:
+            torch.autograd.backward(roots, root_grads)
         self.duals.grad = actor.dual_grad
         if cfg.clip_critic > 0:
             nn.utils.clip_grad_norm_(self.critic_params, cfg.clip_critic, foreach=True)
