@@ -58,36 +58,44 @@ Measured (issue 13, 2-core Xeon with AVX-512 shared with other studies, load abo
     MPO update: 0.635 GFLOP (matrix products) in 10.44 ms = 60.8 GFLOP/s; matmul loop
     105.1 GFLOP/s; fraction 0.58 (per repeat: 0.73, 0.48)
 
-* after (direct fused-Adam step, blocked target critic, no module calls in the actor)::
+* after (this branch: direct fused-Adam step, blocked target critic, critic and actor
+  back-propagated without autograd; first line the interleaved fraction)::
 
-      88.0  MPO (myomorph, 50 steps / 50 batches)
-      61.5  MPO (tonic via depRL, same schedule)
-      91.5  SAC (SB3 default schedule, train_freq=1, gradient_steps=1)
-     103.7  SAC (MPO's schedule, train_freq=50, gradient_steps=50)
-    ratio MPO / MPO [tonic via depRL, same schedule]: 1.43x
-    ratio MPO / SAC [SB3 default schedule, train_freq=1, gradient_steps=1]: 0.96x
-    ratio MPO / SAC [MPO's schedule, train_freq=50, gradient_steps=50]: 0.85x
-    MPO update: 0.635 GFLOP (matrix products) in 10.78 ms = 58.9 GFLOP/s; matmul loop
-    155.3 GFLOP/s; fraction 0.38 (per repeat: 0.30, 0.52)
+    MPO update, interleaved with the matmul loop (15 slices): 0.635 GFLOP (matrix products) in
+    10.93 ms = 58.1 GFLOP/s; matmul (4000 x 256) @ (256 x 256) 133.3 GFLOP/s; fraction 0.45
+    (median; slices 0.39-0.60)
+    median env steps/s (updates included):
+          96.0  MPO (myomorph, 50 steps / 50 batches)
+          64.5  MPO (tonic via depRL, same schedule)
+         102.1  SAC (SB3 default schedule, train_freq=1, gradient_steps=1)
+          95.3  SAC (MPO's schedule, train_freq=50, gradient_steps=50)
+    ratio MPO / MPO [tonic via depRL, same schedule]: 1.49x
+    ratio MPO / SAC [SB3 default schedule, train_freq=1, gradient_steps=1]: 0.94x
+    ratio MPO / SAC [MPO's schedule, train_freq=50, gradient_steps=50]: 1.01x
+    MPO update: 0.635 GFLOP (matrix products) in 10.01 ms = 63.4 GFLOP/s; matmul loop
+    135.5 GFLOP/s; fraction 0.47 (per repeat: 0.44, 0.50)
 
-  The two invocations differ by more than the change (the matmul loop alone read 105 and 155
-  GFLOP/s); the interleaved fraction, ``--update-only``, main then this branch, twice in a row:
-  0.48 / 0.47, then 0.42 / 0.49 (slices 0.38-0.70).
+  Between invocations the machine's speed moves more than the change (the matmul loop alone
+  read 105 and 135-155 GFLOP/s); ``--update-only`` run as main, branch, main, branch (an
+  earlier state of the branch, before the autograd-free backward) gave 0.48 / 0.47, 0.42 / 0.49.
 
-* The same comparison in one process (main's ``myomorph.rl`` copied under another name,
-  both agents fed the same batches, alternated 10 times, medians; both give bit-identical
-  weights and diagnostics): Pendulum geometry (obs 3, act 1, batch 100) main 12.57 ms,
-  this branch 11.63 ms (ratio 0.93), fraction 0.46 -> 0.50 of a 109 GFLOP/s matmul loop;
-  arm geometry (obs 26, act 4, batch 256, the released-code schedule) 32.1 -> 29.8 ms (ratio
-  0.95), fraction 0.52 -> 0.56.
+* The same comparison in one process (main's ``myomorph.rl`` copied under another name, both
+  agents fed the same batches in alternation, 10-25 repeats, medians; both give bit-identical
+  weights and diagnostics): Pendulum geometry (obs 3, act 1, batch 100), three runs, this
+  branch's update takes 0.89-0.96 of main's time, fraction 0.42-0.48 -> 0.44-0.49; arm
+  geometry (obs 26, act 4, batch 256, the released-code schedule), two runs, 0.90 and 0.98
+  of main's time, fraction 0.56 -> 0.62 and 0.51 -> 0.52.
 
-Not reached: the update at >= 60 % of the matmul rate. What is left, per update at batch 100
-(``torch.profiler``, 40 updates, self CPU): the 4,000-row 256 x 256 product runs at the loop's
-rate and takes about 45 %; the other 100- and 200-row products and their backward about 15 %;
-some 300 small kernels (about 1.6 ms per update measured with 8-wide networks, i.e. pure
-dispatch cost), the 4,000 x 256 element-wise passes (bias copy, two ReLUs, the broadcast add:
-0.5-1 ms) and the autograd engine the rest. Python's ``Optimizer.step`` (0.7 ms per update
-before) is gone.
+Not reached: the update at >= 60 % of the matmul rate (only single arm-geometry runs touch it).
+``torch.profiler`` over 40 updates at batch 100, self CPU per update: before 12.3 ms, of which
+``addmm`` 6.0, ``mm`` 1.6, ``copy_`` 0.8, ``Optimizer.step``'s Python 0.7 (+ 0.15 in the fused
+kernels), ReLUs 0.55, ``add_`` 0.5, the autograd nodes about 1 ms; after 8.5 ms (a quieter
+window), of which ``addmm`` 4.7 (56 %), ``mm`` 1.0, ``copy_`` 0.55 (the biases broadcast into
+the ``addmm`` outputs), ReLUs 0.27, ``add_`` 0.24, fused Adam 0.15; no autograd nodes and no
+``Optimizer.step`` are left. The 4,000-row 256 x 256 product runs at the loop's rate; what
+keeps the fraction near 0.5 is about 300 small kernels per update (1.6 ms measured with
+8-wide networks, pure dispatch cost), the 100- and 200-row products, and the 4,000 x 256
+element-wise passes, none of which fuses further without changing the round-off.
 """
 
 from __future__ import annotations
