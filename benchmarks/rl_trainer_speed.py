@@ -48,6 +48,17 @@ within the noise, read the ratios):
 
   (a second invocation, load 4.5: 39.7 / 89.5 / 843.5 / 1042.5 us, overhead 125 %)
 
+  and with the final branch (the update's critic and actor back-propagated without
+  autograd as well)::
+
+         26507 steps/s      37.7 us  raw env
+         11732 steps/s      85.2 us  trainer, no updates
+          1449 steps/s     689.9 us  update only (per 1000 steps)
+          1317 steps/s     759.1 us  trainer
+    trainer overhead without updates: 47.5 us per step = 125.9% of the raw env step
+    trainer with updates: 759.1 us per step; raw env + update only = 727.6 us (updates 91% of
+    the trainer's time); the rest 31.5 us = 83.4% of the raw env step; trainer / raw env = 0.050
+
 * In one process (20 alternating slices of 500 env steps; main's ``myomorph.rl`` copied
   under another name, with gymnasium's ``SyncVectorEnv`` as main builds it): raw env 43.6 us
   per step, main's trainer loop 116.0 us (overhead 166 % of the raw step), this branch's
