@@ -31,10 +31,71 @@ vendored tonic MPO needs: install it with ``pip install --no-deps deprl==0.3.2 t
 pandas pyyaml gdown`` (what ``deprl/__init__`` imports); this script aliases ``gym`` to
 ``gymnasium`` when ``gym`` is absent. Without deprl the tonic arm is skipped (said so).
 
+The FLOP fraction is also measured *interleaved* (``update_fraction``, printed first; alone
+with ``--update-only``): 15 slices of 10 updates, each between two 0.1 s matmul loops, median
+of the per-slice fractions. The per-repeat figures at the end time the matmul loop (0.5 s) and
+200 updates (2-3 s) in separate windows, so on a shared machine their fraction moves by
++-0.2 between repeats.
+
 Usage:
-    PYTHONPATH=src python benchmarks/rl_speed.py [--env Pendulum-v1] [--steps 2000]
+    PYTHONPATH=src python benchmarks/rl_speed.py [--env Pendulum-v1] [--steps 2000] [--update-only]
 
 Exits with status 2 if stable-baselines3 is not installed.
+
+Measured (issue 13, 2-core Xeon with AVX-512 shared with other studies, load about 3, torch 2.13,
+1 thread; ``--steps 1000 --repeats 2``, one invocation each, so compare within a run):
+
+* before (main at 418c8f6)::
+
+    median env steps/s (updates included):
+          91.1  MPO (myomorph, 50 steps / 50 batches)
+          58.7  MPO (tonic via depRL, same schedule)
+          82.5  SAC (SB3 default schedule, train_freq=1, gradient_steps=1)
+         100.2  SAC (MPO's schedule, train_freq=50, gradient_steps=50)
+    ratio MPO / MPO [tonic via depRL, same schedule]: 1.55x
+    ratio MPO / SAC [SB3 default schedule, train_freq=1, gradient_steps=1]: 1.11x
+    ratio MPO / SAC [MPO's schedule, train_freq=50, gradient_steps=50]: 0.91x
+    MPO update: 0.635 GFLOP (matrix products) in 10.44 ms = 60.8 GFLOP/s; matmul loop
+    105.1 GFLOP/s; fraction 0.58 (per repeat: 0.73, 0.48)
+
+* after (this branch: direct fused-Adam step, blocked target critic, critic and actor
+  back-propagated without autograd; first line the interleaved fraction)::
+
+    MPO update, interleaved with the matmul loop (15 slices): 0.635 GFLOP (matrix products) in
+    10.93 ms = 58.1 GFLOP/s; matmul (4000 x 256) @ (256 x 256) 133.3 GFLOP/s; fraction 0.45
+    (median; slices 0.39-0.60)
+    median env steps/s (updates included):
+          96.0  MPO (myomorph, 50 steps / 50 batches)
+          64.5  MPO (tonic via depRL, same schedule)
+         102.1  SAC (SB3 default schedule, train_freq=1, gradient_steps=1)
+          95.3  SAC (MPO's schedule, train_freq=50, gradient_steps=50)
+    ratio MPO / MPO [tonic via depRL, same schedule]: 1.49x
+    ratio MPO / SAC [SB3 default schedule, train_freq=1, gradient_steps=1]: 0.94x
+    ratio MPO / SAC [MPO's schedule, train_freq=50, gradient_steps=50]: 1.01x
+    MPO update: 0.635 GFLOP (matrix products) in 10.01 ms = 63.4 GFLOP/s; matmul loop
+    135.5 GFLOP/s; fraction 0.47 (per repeat: 0.44, 0.50)
+
+  Between invocations the machine's speed moves more than the change (the matmul loop alone
+  read 105 and 135-155 GFLOP/s); ``--update-only`` run as main, branch, main, branch (an
+  earlier state of the branch, before the autograd-free backward) gave 0.48 / 0.47, 0.42 / 0.49.
+
+* The same comparison in one process (main's ``myomorph.rl`` copied under another name, both
+  agents fed the same batches in alternation, 10-25 repeats, medians; both give bit-identical
+  weights and diagnostics): Pendulum geometry (obs 3, act 1, batch 100), three runs, this
+  branch's update takes 0.89-0.96 of main's time, fraction 0.42-0.48 -> 0.44-0.49; arm
+  geometry (obs 26, act 4, batch 256, the released-code schedule), two runs, 0.90 and 0.98
+  of main's time, fraction 0.56 -> 0.62 and 0.51 -> 0.52.
+
+Not reached: the update at >= 60 % of the matmul rate (only single arm-geometry runs touch it).
+``torch.profiler`` over 40 updates at batch 100, self CPU per update: before 12.3 ms, of which
+``addmm`` 6.0, ``mm`` 1.6, ``copy_`` 0.8, ``Optimizer.step``'s Python 0.7 (+ 0.15 in the fused
+kernels), ReLUs 0.55, ``add_`` 0.5, the autograd nodes about 1 ms; after 8.5 ms (a quieter
+window), of which ``addmm`` 4.7 (56 %), ``mm`` 1.0, ``copy_`` 0.55 (the biases broadcast into
+the ``addmm`` outputs), ReLUs 0.27, ``add_`` 0.24, fused Adam 0.15; no autograd nodes and no
+``Optimizer.step`` are left. The 4,000-row 256 x 256 product runs at the loop's rate; what
+keeps the fraction near 0.5 is about 300 small kernels per update (1.6 ms measured with
+8-wide networks, pure dispatch cost), the 100- and 200-row products, and the 4,000 x 256
+element-wise passes, none of which fuses further without changing the round-off.
 """
 
 from __future__ import annotations
@@ -64,6 +125,9 @@ def _parse() -> argparse.Namespace:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1, help="torch threads for both")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--update-only", action="store_true", help="only the update's FLOP fraction (interleaved), no training arms"
+    )
     return parser.parse_args()
 
 
@@ -118,8 +182,8 @@ def mpo_update_flops(obs_dim: int, act_dim: int, config) -> float:
     return target + online_critic + online_actor
 
 
-def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -> float:
-    """Seconds per MPO gradient step (``_update_batch``) on a replay of random transitions."""
+def _filled_agent(obs_dim: int, act_dim: int, config):
+    """An ``MPOAgent`` with a replay of 1000 random transitions and refreshed normaliser."""
     from myomorph.rl.agent import MPOAgent
 
     agent = MPOAgent(obs_dim, act_dim, config, seed=0, num_envs=1)
@@ -136,12 +200,46 @@ def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -
         )
         agent.obs_normalizer.record(obs)
     agent.obs_normalizer.update()
+    return agent
+
+
+def mpo_update_seconds(obs_dim: int, act_dim: int, config, updates: int = 200) -> float:
+    """Seconds per MPO gradient step (``_update_batch``) on a replay of random transitions."""
+    agent = _filled_agent(obs_dim, act_dim, config)
     for _ in range(20):
         agent._update_batch(agent.replay.sample(config.batch_size))
     start = time.perf_counter()
     for _ in range(updates):
         agent._update_batch(agent.replay.sample(config.batch_size))
     return (time.perf_counter() - start) / updates
+
+
+def update_fraction(obs_dim: int, act_dim: int, config, slices: int = 15, updates: int = 10) -> tuple:
+    """The update's FLOP rate over the matmul loop's, measured in alternating short slices.
+
+    Each slice times ``updates`` gradient steps between two 0.1 s matmul-rate loops and divides
+    the update's FLOP/s by the mean of the two rates; on a shared machine this follows the
+    machine's changing speed where one long measurement of each does not.
+
+    Returns:
+        ``(median fraction, median seconds per update, median matmul FLOP/s, fractions)``.
+    """
+    agent = _filled_agent(obs_dim, act_dim, config)
+    rows = 2 * config.batch_size * config.num_samples
+    flops = mpo_update_flops(obs_dim, act_dim, config)
+    batches = [agent.replay.sample(config.batch_size) for _ in range(updates)]
+    for batch in batches:
+        agent._update_batch(batch)
+    fractions, seconds, peaks = [], [], []
+    for _ in range(slices):
+        before = matmul_rate(rows, seconds=0.1)
+        start = time.perf_counter()
+        for batch in batches:
+            agent._update_batch(batch)
+        seconds.append((time.perf_counter() - start) / updates)
+        peaks.append(0.5 * (before + matmul_rate(rows, seconds=0.1)))
+        fractions.append(flops / seconds[-1] / peaks[-1])
+    return statistics.median(fractions), statistics.median(seconds), statistics.median(peaks), fractions
 
 
 def _mpo_config(args: argparse.Namespace):
@@ -314,6 +412,16 @@ def main() -> int:
     env.close()
     rows = 2 * config.batch_size * config.num_samples
     flops = mpo_update_flops(obs_dim, act_dim, config)
+    fraction, update, peak, fractions = update_fraction(obs_dim, act_dim, config)
+    print(
+        f"MPO update, interleaved with the matmul loop ({len(fractions)} slices): {flops / 1e9:.3f} GFLOP "
+        f"(matrix products) in {update * 1e3:.2f} ms = {flops / update / 1e9:.1f} GFLOP/s; matmul "
+        f"({rows} x 256) @ (256 x 256) {peak / 1e9:.1f} GFLOP/s; fraction {fraction:.2f} (median; "
+        f"slices {min(fractions):.2f}-{max(fractions):.2f})",
+        flush=True,
+    )
+    if args.update_only:
+        return 0
     peaks, updates = [], []
     rates: dict[str, list[float]] = {name: [] for name in arms}
     for repeat in range(args.repeats):

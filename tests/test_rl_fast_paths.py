@@ -18,7 +18,7 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig
-from myomorph.rl.networks import Critic
+from myomorph.rl.networks import Actor, Critic
 from myomorph.rl.normalizers import ReturnNormalizer
 from myomorph.rl.updaters import ExpectedSarsaUpdater
 
@@ -42,6 +42,69 @@ def test_buffered_many_sample_critic_equals_generic(obs_dim, act_dim, sizes, nor
         assert torch.equal(first, expected) and torch.equal(third, expected)
         assert not torch.equal(second, first)
         assert first.shape == (n, 30)
+
+
+@pytest.mark.parametrize("chunk_rows", [1, 29, 64, 10**9])
+def test_blocked_many_sample_critic_equals_generic_for_any_block(chunk_rows):
+    torch.manual_seed(1)
+    critic = Critic(6, 3, (256, 128))
+    critic.CHUNK_ROWS = chunk_rows  # blocks of 1 sample, 1 sample (b = 30 > 29), 2 samples, all
+    obs = torch.randn(30, 6)
+    actions = torch.randn(9, 30, 3)
+    with torch.inference_mode():
+        fast = critic(obs, actions)
+    assert torch.equal(fast, critic._forward_generic(obs, actions).detach())
+
+
+@pytest.mark.parametrize(
+    "obs_dim,act_dim,sizes,batch",
+    [(3, 1, (256, 256), 100), (26, 4, (256, 256), 256), (5, 2, (8,), 7), (6, 3, (64, 32, 16), 33)],
+)
+def test_manual_critic_gradients_equal_autograd(obs_dim, act_dim, sizes, batch):
+    torch.manual_seed(0)
+    critic = Critic(obs_dim, act_dim, sizes)
+    obs, actions, targets = torch.randn(batch, obs_dim), torch.randn(batch, act_dim), 5 * torch.randn(batch)
+    values = critic(obs, actions)
+    loss = torch.nn.functional.mse_loss(values, targets)
+    loss.backward()
+    manual_values, manual_loss, grads = critic.mse_gradients(obs, actions, targets)
+    assert torch.equal(manual_values, values.detach()) and torch.equal(manual_loss, loss.detach())
+    params = list(critic.parameters())
+    assert len(grads) == len(params)
+    for param, grad in zip(params, grads):
+        assert torch.equal(grad, param.grad) and grad.is_contiguous()
+
+
+@pytest.mark.parametrize(
+    "obs_dim,act_dim,sizes,batch,std_range",
+    [
+        (3, 1, (256, 256), 100, (1e-4, 1.0)),
+        (26, 4, (256, 256), 256, (1e-4, 1.0)),
+        (5, 2, (8,), 7, (0.3, 0.6)),  # many stds clamped at both ends
+        (6, 3, (64, 32, 16), 33, (0.2, 0.9)),
+    ],
+)
+def test_manual_actor_gradients_equal_autograd(obs_dim, act_dim, sizes, batch, std_range):
+    torch.manual_seed(0)
+    actor = Actor(obs_dim, act_dim, sizes, std_min=std_range[0], std_max=std_range[1])
+    obs = 3 * torch.randn(batch, obs_dim)
+    grad_loc, grad_scale = torch.randn(batch, act_dim), torch.randn(batch, act_dim)
+    loc, scale = actor(obs)
+    torch.autograd.backward((loc, scale), (grad_loc, grad_scale))
+    manual_loc, manual_scale, cache = actor.forward_cached(obs)
+    assert torch.equal(manual_loc, loc.detach()) and torch.equal(manual_scale, scale.detach())
+    grads = actor.output_gradients(cache, grad_loc, grad_scale)
+    params = list(actor.parameters())
+    assert len(grads) == len(params)
+    for param, grad in zip(params, grads):
+        assert torch.equal(grad, param.grad)
+
+
+def test_manual_critic_gradients_refuse_other_critics():
+    critic = Critic(3, 1, (8,), return_normalizer=ReturnNormalizer(0.99))
+    assert not critic.has_manual_gradients
+    with pytest.raises(ValueError, match="mse_gradients"):
+        critic.mse_gradients(torch.zeros(2, 3), torch.zeros(2, 1), torch.zeros(2))
 
 
 def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
@@ -68,11 +131,25 @@ def _reference_update_batch(agent: MPOAgent, batch: dict) -> dict:
             values = model.target_critic._forward_generic(obs, acts)
         targets = ExpectedSarsaUpdater.targets(t["rewards"], t["discounts"], next_values)
     critic_loss, info = agent.critic_updater.loss(obs, t["actions"], targets)
-    actor = agent.actor_updater.gradients(obs, acts, values, loc, scale)
-    agent.updater.step(critic_loss, actor)
+    actor = agent.actor_updater.gradients(obs, acts, values, loc, scale)  # autograd outputs
+    _reference_step(agent.updater, critic_loss, actor)
     info.update(actor.info)
     model.update_targets(cfg.target_coeff)
     return info
+
+
+def _reference_step(updater, critic_loss, actor) -> None:
+    """``MPOUpdater.step`` as written before its direct fused-Adam call (the reference)."""
+    cfg = updater.config
+    updater.optimizer.zero_grad(set_to_none=True)
+    torch.autograd.backward((critic_loss,) + actor.outputs, (None,) + actor.output_grads)
+    updater.duals.grad = actor.dual_grad
+    if cfg.clip_critic > 0:
+        torch.nn.utils.clip_grad_norm_(updater.critic_params, cfg.clip_critic, foreach=True)
+    if cfg.clip_actor > 0:
+        torch.nn.utils.clip_grad_norm_(updater.actor_params, cfg.clip_actor, foreach=True)
+        torch.nn.utils.clip_grad_norm_([updater.duals], cfg.clip_actor)
+    updater.optimizer.step()
 
 
 def _filled_agent(obs_dim, act_dim, **overrides):
@@ -95,23 +172,36 @@ def _filled_agent(obs_dim, act_dim, **overrides):
 
 
 @pytest.mark.parametrize(
-    "overrides", [{}, dict(critic_num_samples=5), dict(return_normalizer=True, num_samples=4, critic_num_samples=4)]
+    "overrides",
+    [
+        {},
+        dict(critic_num_samples=5),
+        dict(return_normalizer=True, num_samples=4, critic_num_samples=4),
+        dict(clip_actor=1e-3, clip_critic=1e-2),
+        dict(activation="tanh"),  # no manual backward: autograd for both networks
+    ],
 )
 def test_update_equals_reference_implementation(overrides):
     fast, ref = _filled_agent(4, 2, **overrides), _filled_agent(4, 2, **overrides)
-    for _ in range(5):
+    for step in range(6):
+        if step == 3:  # a checkpoint round trip in between: the fused step must use the loaded state
+            fast.load_state_dict(fast.state_dict())
         info_fast = fast._update_batch(fast.replay.sample(fast.config.batch_size))
         info_ref = _reference_update_batch(ref, ref.replay.sample(ref.config.batch_size))
         assert info_fast.keys() == info_ref.keys()
         for key in info_ref:
             assert torch.equal(info_fast[key], info_ref[key]), key
+    assert fast.updater._fused_lists  # the direct fused-Adam path ran
+    relu = fast.config.activation == "relu"
+    assert fast.critic_updater.has_manual_gradients == (relu and not fast.config.return_normalizer)
+    assert fast.actor_updater.actor.has_manual_gradients == relu
     for (name, a), b in zip(fast.model.state_dict().items(), ref.model.state_dict().values()):
         assert torch.equal(a, b), name
     assert torch.equal(fast.actor_updater.log_duals, ref.actor_updater.log_duals)
     states_fast = fast.updater.optimizer.state_dict()["state"]
     states_ref = ref.updater.optimizer.state_dict()["state"]
     for key in states_ref:
-        for name in ("exp_avg", "exp_avg_sq"):
+        for name in ("exp_avg", "exp_avg_sq", "step"):
             assert torch.equal(states_fast[key][name], states_ref[key][name])
 
 

@@ -56,15 +56,62 @@ class Actor(nn.Module):
         self.scale = nn.Linear(widths[-1], act_dim)
         self.std_min, self.std_max = std_min, std_max
         self._act = _activation(activation)
+        self._act_name = activation
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Returns the mean and std of the action distribution for normalised ``obs``."""
         h = obs
-        for layer in self.torso:
-            h = self._act(layer(h))
-        loc = torch.tanh(self.loc(h))
-        scale = F.softplus(self.scale(h)).clamp(self.std_min, self.std_max)
+        for layer in self.torso:  # F.linear on the layers' tensors: no module-call overhead
+            h = self._act(F.linear(h, layer.weight, layer.bias))
+        loc = torch.tanh(F.linear(h, self.loc.weight, self.loc.bias))
+        scale = F.softplus(F.linear(h, self.scale.weight, self.scale.bias)).clamp(self.std_min, self.std_max)
         return loc, scale
+
+    @property
+    def has_manual_gradients(self) -> bool:
+        """Whether ``forward_cached`` / ``output_gradients`` apply (ReLU torso)."""
+        return self._act_name == "relu"
+
+    @torch.no_grad()
+    def forward_cached(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, tuple]:
+        """``forward`` without autograd, also returning what ``output_gradients`` needs."""
+        hidden = [obs]
+        for layer in self.torso:
+            hidden.append(F.relu(F.linear(hidden[-1], layer.weight, layer.bias), inplace=True))
+        h = hidden[-1]
+        loc = torch.tanh(F.linear(h, self.loc.weight, self.loc.bias))
+        pre_scale = F.linear(h, self.scale.weight, self.scale.bias)
+        softplus = F.softplus(pre_scale)
+        return loc, softplus.clamp(self.std_min, self.std_max), (hidden, loc, pre_scale, softplus)
+
+    @torch.no_grad()
+    def output_gradients(self, cache: tuple, grad_loc: torch.Tensor, grad_scale: torch.Tensor) -> list[torch.Tensor]:
+        """Parameter gradients for given gradients of ``(loc, scale)``, without autograd.
+
+        Calls the kernels autograd calls for ``forward``'s operations (``tanh_backward``,
+        the clamp's mask, ``softplus_backward``, ``mm`` and ``sum`` per linear layer,
+        ``threshold_backward`` per ReLU; the torso's output gradient is the sum of the two
+        heads'), so the values equal ``torch.autograd.backward((loc, scale), (grad_loc,
+        grad_scale))``'s bit for bit (tested). ``cache`` is ``forward_cached``'s.
+
+        Returns:
+            The gradients in the order of ``self.parameters()``.
+        """
+        hidden, loc, pre_scale, softplus = cache
+        h = hidden[-1]
+        inside = (softplus >= self.std_min).logical_and_(softplus <= self.std_max)
+        grad_softplus = torch.where(inside, grad_scale, torch.zeros((), dtype=grad_scale.dtype))
+        grad_pre_scale = torch.ops.aten.softplus_backward(grad_softplus, pre_scale, 1.0, 20.0)
+        grad_pre_loc = torch.ops.aten.tanh_backward(grad_loc, loc)
+        heads = [grad_pre_loc.t().mm(h), grad_pre_loc.sum(0), grad_pre_scale.t().mm(h), grad_pre_scale.sum(0)]
+        grad = grad_pre_loc.mm(self.loc.weight) + grad_pre_scale.mm(self.scale.weight)
+        torso: list[torch.Tensor] = []
+        for i in range(len(self.torso) - 1, -1, -1):
+            grad = torch.ops.aten.threshold_backward(grad, hidden[i + 1], 0)
+            torso[:0] = [grad.t().mm(hidden[i]), grad.sum(0)]
+            if i > 0:
+                grad = grad.mm(self.torso[i].weight)
+        return torso + heads
 
 
 class Critic(nn.Module):
@@ -104,6 +151,11 @@ class Critic(nn.Module):
         self._relu = activation == "relu"
         self._buffers_many: dict[tuple, list[torch.Tensor]] = {}
 
+    CHUNK_ROWS = 1024
+    """Rows per block of the many-sample forward (``_forward_many``): 1024 rows of 256
+    floats are 1 MB, so a block's two hidden layers fit a 2 MB L2 cache together (512 and
+    2048 measured no faster; unblocked is 3-5 % slower at batch 256)."""
+
     def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """Returns Q values.
 
@@ -117,6 +169,45 @@ class Critic(nn.Module):
         if actions.dim() == 3 and self._relu and not torch.is_grad_enabled():
             return self._forward_many(obs, actions)
         return self._forward_generic(obs, actions)
+
+    @property
+    def has_manual_gradients(self) -> bool:
+        """Whether ``mse_gradients`` applies (ReLU torso, no return normaliser)."""
+        return self._relu and self.return_normalizer is None
+
+    @torch.no_grad()
+    def mse_gradients(
+        self, obs: torch.Tensor, actions: torch.Tensor, targets: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, list[torch.Tensor]]:
+        """``F.mse_loss(self(obs, actions), targets)`` and its parameter gradients, without autograd.
+
+        The forward is ``_forward_generic``'s operations; the backward calls the kernels
+        autograd calls for them (``mse_loss_backward``, ``mm`` and ``sum`` per linear layer,
+        ``threshold_backward`` per ReLU), so the values equal ``loss.backward()``'s bit for
+        bit (tested), without building and walking a graph. Needs ``has_manual_gradients``.
+
+        Returns:
+            ``(values (B,), loss, gradients in the order of self.parameters())``.
+        """
+        if not self.has_manual_gradients:
+            raise ValueError("Critic.mse_gradients needs a ReLU torso and no return normaliser")
+        h = F.linear(actions, self.w_act)
+        h += F.linear(obs, self.w_obs, self.b_in)
+        hidden = [F.relu(h, inplace=True)]
+        for layer in self.torso:
+            hidden.append(F.relu(F.linear(hidden[-1], layer.weight, layer.bias), inplace=True))
+        values = F.linear(hidden[-1], self.value.weight, self.value.bias).squeeze(-1)
+        loss = F.mse_loss(values, targets)
+        grad = torch.ops.aten.mse_loss_backward(torch.ones_like(loss), values, targets, 1).unsqueeze(-1)
+        grads = [grad.t().mm(hidden[-1]), grad.sum(0)]  # value head: weight, bias
+        grad = grad.mm(self.value.weight)
+        for layer, inputs, outputs in zip(reversed(self.torso), reversed(hidden[:-1]), reversed(hidden[1:])):
+            grad = torch.ops.aten.threshold_backward(grad, outputs, 0)
+            grads[:0] = [grad.t().mm(inputs), grad.sum(0)]
+            grad = grad.mm(layer.weight)
+        grad = torch.ops.aten.threshold_backward(grad, hidden[0], 0)
+        grads[:0] = [grad.t().mm(obs), grad.t().mm(actions), grad.sum(0)]  # w_obs, w_act, b_in
+        return values, loss, grads
 
     def _forward_generic(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         h = F.linear(actions, self.w_act)
@@ -132,25 +223,40 @@ class Critic(nn.Module):
     def _forward_many(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """``forward`` for ``(N, B, act_dim)`` actions without autograd, bit-identical to it.
 
-        The same operations in the same order (``mm``, ``add_``, ``addmm``, ``relu_``), but
-        written into hidden-layer buffers kept between calls: the ``N * B`` rows (4,000 in
-        an MPO update) make megabyte-sized intermediates, and freshly allocated ones cost
-        page faults on every call.
+        The same operations on every row (``mm``, ``add_``, ``addmm``, ``relu_``, the value
+        head's ``addmm``), written into hidden-layer buffers kept between calls: the
+        ``N * B`` rows (8,000 in an MPO update with batch 100, 20,480 with batch 256) make
+        hidden layers of 8-20 MB, which should not be freshly allocated (page faults) on
+        every call. The hidden layers are computed in blocks of whole samples of about
+        ``CHUNK_ROWS`` rows, so that a block stays in the core's L2 cache from one
+        element-wise pass to the next; the last hidden layer is kept whole and the value
+        head runs once over all rows. (The 256-wide products give the same numbers per row
+        whatever the block, the 1-wide value head does not: MKL's matrix-vector kernel
+        depends on the row count. Tested against ``_forward_generic``.)
         """
         n, b, act_dim = actions.shape
-        rows = n * b
-        key = (rows, actions.dtype, actions.device, torch.is_inference_mode_enabled())
+        rows_all = n * b
+        k = max(1, min(n, self.CHUNK_ROWS // max(b, 1)))  # samples per block
+        key = (k * b, rows_all, actions.dtype, actions.device, torch.is_inference_mode_enabled())
         bufs = self._buffers_many.get(key)
         if bufs is None:
             widths = [self.w_act.shape[0]] + [layer.out_features for layer in self.torso]
-            bufs = [torch.empty(rows, w, dtype=actions.dtype, device=actions.device) for w in widths]
+            rows = [k * b] * (len(widths) - 1) + [rows_all]  # the last hidden layer whole
+            bufs = [torch.empty(r, w, dtype=actions.dtype, device=actions.device) for r, w in zip(rows, widths)]
             self._buffers_many = {key: bufs}  # one geometry at a time
-        h = torch.mm(actions.reshape(rows, act_dim), self.w_act.t(), out=bufs[0])
-        h.view(n, b, -1).add_(F.linear(obs, self.w_obs, self.b_in))
-        h.relu_()
-        for layer, buf in zip(self.torso, bufs[1:]):
-            h = torch.addmm(layer.bias, h, layer.weight.t(), out=buf).relu_()
-        out = F.linear(h, self.value.weight, self.value.bias).view(n, b)
+        flat = actions.reshape(rows_all, act_dim)
+        obs_block = F.linear(obs, self.w_obs, self.b_in)
+        w_act_t, last = self.w_act.t(), bufs[-1]
+        for first in range(0, n, k):
+            block = slice(first * b, min(first + k, n) * b)
+            m = block.stop - block.start
+            outs = [buf[:m] for buf in bufs[:-1]] + [last[block]]
+            h = torch.mm(flat[block], w_act_t, out=outs[0])
+            h.view(-1, b, h.shape[1]).add_(obs_block)  # broadcasts over the block's samples
+            h.relu_()
+            for layer, out in zip(self.torso, outs[1:]):
+                h = torch.addmm(layer.bias, h, layer.weight.t(), out=out).relu_()
+        out = F.linear(last, self.value.weight, self.value.bias).view(n, b)
         if self.return_normalizer is not None:
             out = self.return_normalizer(out)
         return out

@@ -89,16 +89,20 @@ class ActorGradients:
     """Output of ``MPOActorUpdater.gradients``.
 
     Attributes:
-        outputs: the actor's ``(loc, scale)`` for the batch (attached to its graph).
+        outputs: the actor's ``(loc, scale)`` for the batch (attached to its graph, unless
+            ``param_grads`` are given).
         output_grads: d loss / d ``(loc, scale)``, to back-propagate through the actor.
         dual_grad: d loss / d ``log_duals``.
         info: detached diagnostics.
+        param_grads: the actor's parameter gradients, already back-propagated without
+            autograd (``gradients(..., manual=True)``), or None.
     """
 
     outputs: tuple[torch.Tensor, torch.Tensor]
     output_grads: tuple[torch.Tensor, torch.Tensor]
     dual_grad: torch.Tensor
     info: dict[str, torch.Tensor]
+    param_grads: list[torch.Tensor] | None = None
 
 
 class MPOActorUpdater:
@@ -157,6 +161,7 @@ class MPOActorUpdater:
         values: torch.Tensor,
         target_loc: torch.Tensor,
         target_scale: torch.Tensor,
+        manual: bool = False,
     ) -> ActorGradients:
         """Clamps the duals, then computes the gradients of one MPO step.
 
@@ -166,12 +171,19 @@ class MPOActorUpdater:
             values: their target-critic values ``(N, B)``.
             target_loc: target policy mean ``(B, act_dim)``.
             target_scale: target policy std ``(B, act_dim)``.
+            manual: back-propagate through the actor here, without autograd
+                (``Actor.output_gradients``, bit-identical), and return ``param_grads``;
+                ignored unless ``actor.has_manual_gradients``.
 
         Returns:
             The actor outputs with their gradients, the dual gradient and diagnostics.
         """
         cfg = self.config
-        loc, scale = self.actor(obs)
+        manual = manual and self.actor.has_manual_gradients
+        if manual:
+            loc, scale, cache = self.actor.forward_cached(obs)
+        else:
+            loc, scale = self.actor(obs)
         with torch.no_grad():
             duals = self.log_duals
             duals.clamp_(min=cfg.min_log_dual)
@@ -224,7 +236,8 @@ class MPOActorUpdater:
         )
         if cfg.action_penalization:
             info["penalty_temperature"] = positive[1]
-        return ActorGradients((loc, scale), (grad_mu, grad_sigma), dual_grad, info)
+        param_grads = self.actor.output_gradients(cache, grad_mu, grad_sigma) if manual else None
+        return ActorGradients((loc, scale), (grad_mu, grad_sigma), dual_grad, info, param_grads)
 
 
 class ExpectedSarsaUpdater:
@@ -253,6 +266,19 @@ class ExpectedSarsaUpdater:
         loss = F.mse_loss(values, targets)
         return loss, dict(critic_loss=loss.detach(), q=values.detach().mean())
 
+    @property
+    def has_manual_gradients(self) -> bool:
+        """Whether ``gradients`` applies to this critic (see ``Critic.mse_gradients``)."""
+        return self.critic.has_manual_gradients
+
+    def gradients(
+        self, obs: torch.Tensor, actions: torch.Tensor, targets: torch.Tensor
+    ) -> tuple[list[torch.Tensor], dict[str, torch.Tensor]]:
+        """The gradients of ``loss`` (bit-identical to its ``backward()``) and its diagnostics,
+        without autograd; for ``MPOUpdater.step(None, actor, critic_grads)``."""
+        values, loss, grads = self.critic.mse_gradients(obs, actions, targets)
+        return grads, dict(critic_loss=loss, q=values.mean())
+
 
 class MPOUpdater:
     """Applies one combined gradient step to the critic, the actor and the duals.
@@ -275,19 +301,107 @@ class MPOUpdater:
                 dict(params=[self.duals], lr=config.lr_dual),
             ]
         )
+        self._params = self.actor_params + self.critic_params + [self.duals]
+        self._fused_lists: list | None = None
+        self._fused_state: dict | None = None
 
-    def step(self, critic_loss: torch.Tensor, actor: ActorGradients) -> None:
-        """Back-propagates both objectives, clips, and takes one Adam step."""
+    def step(
+        self,
+        critic_loss: torch.Tensor | None,
+        actor: ActorGradients,
+        critic_grads: list[torch.Tensor] | None = None,
+    ) -> None:
+        """Back-propagates both objectives, clips, and takes one Adam step.
+
+        Args:
+            critic_loss: the critic's loss (with its graph), or None when ``critic_grads``
+                are given instead.
+            actor: the actor's outputs and their gradients, and the duals' gradient.
+            critic_grads: the critic's parameter gradients (``ExpectedSarsaUpdater.gradients``).
+        """
         cfg = self.config
-        self.optimizer.zero_grad(set_to_none=True)
-        torch.autograd.backward((critic_loss,) + actor.outputs, (None,) + actor.output_grads)
+        for p in self._params:
+            p.grad = None  # what ``optimizer.zero_grad(set_to_none=True)`` does
+        roots, root_grads = [], []
+        if critic_grads is None:
+            roots, root_grads = [critic_loss], [None]
+        else:
+            for p, grad in zip(self.critic_params, critic_grads, strict=True):
+                p.grad = grad
+        if actor.param_grads is None:
+            roots += actor.outputs
+            root_grads += actor.output_grads
+        else:
+            for p, grad in zip(self.actor_params, actor.param_grads, strict=True):
+                p.grad = grad
+        if roots:
+            torch.autograd.backward(roots, root_grads)
         self.duals.grad = actor.dual_grad
         if cfg.clip_critic > 0:
             nn.utils.clip_grad_norm_(self.critic_params, cfg.clip_critic, foreach=True)
         if cfg.clip_actor > 0:  # TonicRL clips the duals with the actor's threshold too
             nn.utils.clip_grad_norm_(self.actor_params, cfg.clip_actor, foreach=True)
             nn.utils.clip_grad_norm_([self.duals], cfg.clip_actor)
-        self.optimizer.step()
+        if not self._fused_step():
+            self.optimizer.step()
+
+    def _fused_step(self) -> bool:
+        """``optimizer.step()`` without its per-call Python work, when that is exact.
+
+        Calls the kernels ``torch.optim.Adam(fused=True).step`` calls (``_foreach_add_`` on
+        the step counters, one ``_fused_adam_`` per parameter group) on the optimizer's own
+        state tensors, so the numbers and ``optimizer.state_dict()`` are the same. Returns
+        False (the caller then runs ``optimizer.step()``) until the state exists (the first
+        step creates it), when a gradient is missing, or for settings this path does not
+        cover (not fused, amsgrad, maximize, a weight decay).
+        """
+        opt = self.optimizer
+        if self._fused_lists is None or self._fused_state is not opt.state:  # load_state_dict swaps it
+            self._fused_lists = self._collect_fused_lists()
+            self._fused_state = opt.state
+        if not self._fused_lists or any(p.grad is None for p in self._params):
+            return False
+        torch._foreach_add_(self._fused_steps, 1)
+        for group, (params, exp_avgs, exp_avg_sqs, steps) in zip(opt.param_groups, self._fused_lists):
+            beta1, beta2 = group["betas"]
+            torch._fused_adam_(
+                params,
+                [p.grad for p in params],
+                exp_avgs,
+                exp_avg_sqs,
+                [],
+                steps,
+                amsgrad=False,
+                lr=group["lr"],
+                beta1=beta1,
+                beta2=beta2,
+                weight_decay=group["weight_decay"],
+                eps=group["eps"],
+                maximize=False,
+                grad_scale=None,
+                found_inf=None,
+            )
+        return True
+
+    def _collect_fused_lists(self) -> list | None:
+        lists = []
+        for group in self.optimizer.param_groups:
+            plain = group["fused"] and not (group["amsgrad"] or group["maximize"] or group["differentiable"])
+            if not plain or group["weight_decay"] != 0 or isinstance(group["lr"], torch.Tensor):
+                return None
+            states = [self.optimizer.state.get(p) for p in group["params"]]
+            if not all(s and {"step", "exp_avg", "exp_avg_sq"} <= s.keys() for s in states):
+                return None
+            lists.append(
+                (
+                    list(group["params"]),
+                    [s["exp_avg"] for s in states],
+                    [s["exp_avg_sq"] for s in states],
+                    [s["step"] for s in states],
+                )
+            )
+        self._fused_steps = [step for _, _, _, steps in lists for step in steps]
+        return lists
 
     def state_dict(self) -> dict:
         """Dual variables and optimiser state."""
@@ -298,3 +412,4 @@ class MPOUpdater:
         with torch.no_grad():
             self.duals.copy_(state["log_duals"])
         self.optimizer.load_state_dict(state["optimizer"])
+        self._fused_lists = None
