@@ -96,6 +96,15 @@ invocation each, back to back (load average 5.3 and 5.8)::
 Wall times under this load say little (0.71x both); by the CPU ratios, the lead's quiet 34.4 s
 becomes about 27.5 s (0.80x) and the torque run's 23.5 s about 20 s: the < 30 s target and
 muscle <= 1.5x torque, still to be shown on a quiet machine.
+
+The lead's checks on the nearly quiet machine (load average 1.6-2.4 left over from stopped
+studies), issue 13. Before the changes, at 418c8f6, ``--before``: muscle 34.4 s, torque 23.5 s,
+1.46x. After them, ``--before``: muscle 33.7 s, muscle (before) 40.6 s, torque 23.2 s, 1.45x;
+without ``--before``: muscle 32.8 s, torque 23.2 s, 1.42x, best costs 142.45 / 171.38. The old
+and new code at ``--generations 30``, back to back twice (``PYTHONPATH`` to each tree): muscle
+10.0 / 7.7 s and 9.9 / 8.9 s (0.77x, 0.90x), torque 6.9 / 5.7 s and 7.0 / 6.4 s. So the A/B
+shows the gain, but the full 100-generation run did not fall under 30 s here: muscle <= 1.5x
+torque is met, and < 30 s is still not shown.
 """
 
 from __future__ import annotations
