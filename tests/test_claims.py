@@ -392,6 +392,8 @@ def test_reproduce_publishes_the_page_with_small_copies_of_its_figures(tmp_path)
         b=({"function": "rosenbrock"},),
     )
     out, docs = tmp_path / "out", tmp_path / "docs"
+    (docs / "results").mkdir(parents=True)
+    (docs / "results" / "stale_figure.png").write_bytes(b"")  # an earlier page's: removed
     page = reproduce_mod.reproduce(
         out, "quick", specs=["toy"], backend="serial", claims=(claim,), publish=docs, preface="Made in a test."
     )

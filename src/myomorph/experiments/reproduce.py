@@ -244,11 +244,14 @@ def _publish(
 ) -> Path:
     """Write ``dest/results.md`` (the claims page) with every study's figures copied, scaled to
     at most :data:`PUBLISHED_WIDTH` pixels wide and to 256 colours, to ``dest/results/<study>_<figure>.png``; the
-    page links only those copies (a sweep's own report stays in the output root)."""
+    page links only those copies (a sweep's own report stays in the output root). Earlier PNGs
+    in ``dest/results/`` are removed."""
     from PIL import Image
 
     assets = dest / "results"
     assets.mkdir(parents=True, exist_ok=True)
+    for old in assets.glob("*.png"):  # the folder is this page's: no figure of an earlier one stays
+        old.unlink()
     published: dict[str, list[str]] = {}
     for name, figs in figures.items():
         published[name] = []
