@@ -27,7 +27,6 @@ compiled arithmetic (the batch test compares them bit for bit).
 
 from __future__ import annotations
 
-import math
 
 import numba
 import numpy as np
@@ -39,32 +38,23 @@ from myomorph.muscles.fast import (
     _AMAX,
     _AREL0,
     _BREL0,
-    _DFSEE0,
     _DMAX,
-    _DWA,
-    _DWD,
     _FE,
     _FMAX,
-    _FULL,
     _GMAX,
     _GMIN,
-    _K,
-    _KL,
-    _KNL,
     _KPEE,
-    _LNLL,
     _LOPT,
     _LPEE0,
-    _LSEE0,
     _MH,
-    _NU,
-    _NUA,
-    _NUD,
     _NUPEE,
-    _NUSEE,
-    _RHO,
     _RSE,
     _SE,
+    _activation,
+    _branch_v,
+    _f_isom,
+    _f_see,
+    _pow,
 )
 
 ABLATE_FL = 1
@@ -76,15 +66,13 @@ _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
 _inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
-# The point function and its parts, as in myomorph.muscles.fast (``_pow``, ``_activation``,
-# ``_f_isom``, ``_f_see``, ``_branch_v``, ``_point``) operation for operation, but inlined and
-# reading the parameters from tuples of floats (``_row``, ``_act_row``): the fast module's
-# versions are calls that take the row ``P[j]``, an array view, and an array passed into an
-# inlined function is a copy whose reference count numba raises and lowers, two atomic
-# operations per array and call, which also stop the processor from overlapping neighbouring
-# muscles (perf: 13 % of the batched simulation's samples in NRT_incref / NRT_decref). A tuple
-# is a value, so the RK4 stages are straight code. The fast module stays the reference (tests
-# compare the two bit for bit).
+# The point function (``_point``: fast._point's arithmetic with the ablations) reads the
+# parameters from tuples of floats (``_row``, ``_act_row``) and calls fast's parts (``_pow``,
+# ``_activation``, ``_f_isom``, ``_f_see``, ``_branch_v``), which numba compiles for tuples too.
+# Passing the row ``P[j]`` instead, an array view, made numba raise and lower a reference count
+# per array and call, two atomic operations that also stop the processor from overlapping
+# neighbouring muscles (perf: 13 % of the batched simulation's samples in NRT_incref /
+# NRT_decref). A tuple is a value, so the RK4 stages are straight code.
 
 
 if len(_P_NAMES) != 21 or len(_A_NAMES) != 9:  # _row / _act_row spell the columns out
@@ -126,73 +114,6 @@ def _act_row(act):
 
 
 @_inline
-def _pw(x, e):
-    if e == 3.0:
-        return x * x * x
-    if e == 2.5:
-        return x * x * math.sqrt(x)
-    if e == 1.5:
-        return x * math.sqrt(x)
-    if e == 2.0:
-        return x * x
-    return x**e
-
-
-@_inline
-def _activation_j(gamma, l_CE, p, act):
-    g = min(max(gamma, act[_GMIN]), act[_GMAX])
-    l_rel = max(l_CE / p[_LOPT], 0.0)
-    if act[_FULL] != 0.0:
-        l_rel = min(l_rel, act[_K] * (1.0 - 1e-9))
-        rho = act[_RHO] * (act[_K] - 1.0) / (act[_K] - l_rel) * l_rel
-    else:
-        rho = act[_RHO] * l_rel
-    w = _pw(g * rho, act[_NU])
-    a = 1.0 - (1.0 - act[_A0]) / (1.0 + w)
-    return min(max(a, act[_A0]), act[_AMAX])
-
-
-@_inline
-def _f_isom_j(l_CE, p):
-    if l_CE >= p[_LOPT]:
-        dW, nu = p[_DWD], p[_NUD]
-    else:
-        dW, nu = p[_DWA], p[_NUA]
-    return math.exp(-_pw(abs((l_CE / p[_LOPT] - 1.0) / dW), nu))
-
-
-@_inline
-def _f_see_j(l_MTC, l_CE, p):
-    l_SEE = abs(l_MTC - l_CE)
-    if l_SEE <= p[_LSEE0]:
-        return 0.0
-    if l_SEE < p[_LNLL]:
-        return p[_KNL] * _pw(l_SEE - p[_LSEE0], p[_NUSEE])
-    return p[_DFSEE0] + p[_KL] * (l_SEE - p[_LNLL])
-
-
-@_inline
-def _branch_v_j(lB, aF, A, fs, fp, dl, s, p):
-    F_max, d_max, R_SE = p[_FMAX], p[_DMAX], p[_RSE]
-    fpee_rel = fp / F_max
-    D0 = lB * d_max * (R_SE + (1.0 - R_SE) * (aF + fpee_rel))
-    C2 = d_max * (R_SE - (A - fpee_rel) * (1.0 - R_SE))
-    C1 = -C2 * dl - D0 - fs + fp - F_max * A
-    C0 = D0 * dl + lB * (fs - fp - F_max * aF)
-    disc = C1 * C1 - 4.0 * C2 * C0
-    if not disc >= 0.0:
-        return 0.0
-    sq = math.sqrt(disc)
-    if s * C1 > 0.0:
-        return 2.0 * C0 / (-C1 - s * sq)
-    if C2 != 0.0:
-        return (-C1 + s * sq) / (2.0 * C2)
-    if C1 != 0.0:
-        return -C0 / C1
-    return 0.0
-
-
-@_inline
 def _point(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags):
     """(dgamma, v, F_MTU) of one muscle (``p``: its row of ``pack_params`` as a tuple, ``act``:
     ``pack_activation`` as a tuple) with the ablations in ``flags``; with ``flags = 0`` the
@@ -202,14 +123,14 @@ def _point(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags):
     if flags & ABLATE_ACT:
         a = min(max(uc, act[_A0]), act[_AMAX])
     else:
-        a = _activation_j(gamma, l_CE, p, act)
+        a = _activation(gamma, l_CE, p, act)
     F_max, l_opt = p[_FMAX], p[_LOPT]
-    fi = 1.0 if flags & ABLATE_FL else _f_isom_j(l_CE, p)
+    fi = 1.0 if flags & ABLATE_FL else _f_isom(l_CE, p)
     if l_CE - p[_LPEE0] > 0.0:
-        fp = p[_KPEE] * _pw(l_CE - p[_LPEE0], p[_NUPEE])
+        fp = p[_KPEE] * _pow(l_CE - p[_LPEE0], p[_NUPEE])
     else:
         fp = 0.0
-    fs = _f_see_j(l_MTC, l_CE, p)
+    fs = _f_see(l_MTC, l_CE, p)
     aF = a * fi
     if flags & ABLATE_FV:
         fce = F_max * aF
@@ -220,12 +141,12 @@ def _point(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags):
     L_A = 1.0 if l_CE < l_opt else fi
     A = p[_AREL0] * L_A * (1.0 + 3.0 * a) / 4.0
     B = p[_BREL0] * (3.0 + 4.0 * a) / 7.0
-    v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, -1.0, p)
+    v = _branch_v(l_opt * B, aF, A, fs, fp, dl_MTC, -1.0, p)[0]
     if v > 0.0:
         den = p[_SE] * (aF + A)
         B = aF * (1.0 - p[_FE]) * B / den if den != 0.0 else 0.0
         A = -p[_FE] * aF
-        v = _branch_v_j(l_opt * B, aF, A, fs, fp, dl_MTC, 1.0, p)
+        v = _branch_v(l_opt * B, aF, A, fs, fp, dl_MTC, 1.0, p)[0]
     lB = l_opt * B
     den = lB - v
     h = lB / den if den != 0.0 else 1.0
@@ -239,7 +160,7 @@ def _point(l_MTC, dl_MTC, gamma, l_CE, u, p, act, flags):
 def _activation_of(gamma, l_CE, u, p, act, flags):
     if flags & ABLATE_ACT:
         return min(max(min(max(u, 0.0), 1.0), act[_A0]), act[_AMAX])
-    return _activation_j(gamma, l_CE, p, act)
+    return _activation(gamma, l_CE, p, act)
 
 
 @_jit
