@@ -58,6 +58,7 @@ from typing import Any
 import numpy as np
 
 from myomorph.report.load import load_sweep
+from myomorph.report.rl_solve import SOLVED_DISTANCE
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
 from myomorph.studies import hopping_fmax
 
@@ -81,7 +82,7 @@ class Claim:
     across: str | None = None
     higher_is_better: bool = False
     rl: bool = False
-    solved_distance: float = 0.02
+    solved_distance: float = SOLVED_DISTANCE
     score: str = "final"
     late: float = 0.1
     over: str | None = None

@@ -63,10 +63,11 @@ def _hop_traces(args) -> int:
 
 
 def _rl_solve(args) -> int:
-    from myomorph.report.rl_solve import solve_table
+    from myomorph.report.rl_solve import SOLVED_DISTANCE, solve_table
 
+    distance = SOLVED_DISTANCE if args.distance is None else args.distance
     try:
-        print("\n".join(solve_table(args.sweep_dir, args.distance)))
+        print("\n".join(solve_table(args.sweep_dir, distance)))
     except (FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}")
         return 2
@@ -129,6 +130,9 @@ def add_cli(subparsers) -> None:
     )
     p.add_argument("sweep_dir", help="a sweep of reaching runs (or one run's directory)")
     p.add_argument(
-        "--distance", type=float, default=0.02, help="solved below this mean final distance (m, default 0.02)"
+        "--distance",
+        type=float,
+        default=None,
+        help="solved below this mean final distance (m, default myomorph.report.rl_solve.SOLVED_DISTANCE, 0.02)",
     )
     p.set_defaults(func=_rl_solve)

@@ -20,6 +20,9 @@ import numpy as np
 
 from myomorph.report.load import RunData, load_sweep
 
+#: A reaching run is solved below this mean final hand-goal distance (m); the claims ledger's
+#: default too (``Claim.solved_distance``).
+SOLVED_DISTANCE = 0.02
 #: The metrics column of the mean final hand-goal distance of the test episodes (m).
 DISTANCE = "test_final_distance_mean"
 
@@ -41,14 +44,14 @@ def _epochs(run: RunData) -> list[Epoch]:
     return [Epoch(int(s), int(u), float(t), float(d)) for s, u, t, d in zip(*cols) if np.isfinite(d) and np.isfinite(u)]
 
 
-def first_solved(run: RunData, distance: float = 0.02) -> Epoch | None:
+def first_solved(run: RunData, distance: float = SOLVED_DISTANCE) -> Epoch | None:
     """The first test epoch of ``run`` whose mean final distance is under ``distance`` (or None)."""
     if distance <= 0:
         raise ValueError(f"distance must be positive (m), got {distance!r}")
     return next((e for e in _epochs(run) if e.distance < distance), None)
 
 
-def solve_table(sweep_dir: str | Path, distance: float = 0.02) -> list[str]:
+def solve_table(sweep_dir: str | Path, distance: float = SOLVED_DISTANCE) -> list[str]:
     """Markdown rows, one per run of the sweep: when it first solved the task, and its last epoch."""
     sweep = load_sweep(Path(sweep_dir))
     lines = [
