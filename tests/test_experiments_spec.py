@@ -207,3 +207,20 @@ def test_run_id_labels_keep_the_sign_of_negative_values():
     assert label({"hip_force": [-600.0, 0.0, 0.0]}) == "m600.0-0.0-0.0_s1"  # was "600.0-0.0-0.0_s1"
     assert label({"sigma": -0.5, "morphology": "muscle"}) == "m0.5_muscle_s1"
     assert label({"task_kwargs": {"w_jerk": 1e-6}}) == "w-jerk-1e-06_s1"  # tables as before
+
+
+def test_every_medium_mpo_run_has_the_env_layout_its_budget_was_chosen_on():
+    """The medium RL budgets were sized by updates and wall time in rl_precise_solve (one env
+    process of 10 sequential envs, one torch thread): a medium table without that ``agent``
+    falls back to MPOConfig's paper layout (20 processes x 10 envs, all torch threads), whose
+    runs and run time differ (two such runs on 2 cores oversubscribe them)."""
+    layouts = {}
+    for name in available_specs():
+        spec = load_spec(name)
+        if spec.learner != "mpo" or not spec.medium:
+            continue
+        for run in spec.expand(budget="medium"):
+            agent = run.config.get("agent") or {}
+            layouts[name] = (agent.get("parallel"), agent.get("sequential"), agent.get("torch_threads"))
+            assert layouts[name] == (1, 10, 1), (name, run.run_id, agent)
+    assert {"fig3_rl_reaching", "fig8_robustness", "timestep_ablation", "rl_precise_solve"} <= layouts.keys()
