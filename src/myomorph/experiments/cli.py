@@ -44,6 +44,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             retry_failed=not args.skip_failed,
             restart_runs=args.restart_run or (),
             budget=args.budget,
+            reuse=not args.no_reuse,
         )
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -81,6 +82,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             run=not args.report_only,
             publish=args.publish,
             preface=Path(args.preface).read_text() if args.preface else "",
+            reuse=not args.no_reuse,
         )
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -122,6 +124,11 @@ def add_cli(subparsers) -> None:
         "--skip-failed", action="store_true", help="leave previously failed runs failed instead of retrying them"
     )
     run.add_argument(
+        "--no-reuse",
+        action="store_true",
+        help="do not adopt finished runs of other sweeps in DIR that are the same computation (or the same training) as a run not started yet: compute every run here",
+    )
+    run.add_argument(
         "--restart-run",
         action="append",
         metavar="ID",
@@ -154,6 +161,11 @@ def add_cli(subparsers) -> None:
     )
     rp.add_argument(
         "--report-only", action="store_true", help="compute nothing: report the sweeps in DIR and evaluate the claims"
+    )
+    rp.add_argument(
+        "--no-reuse",
+        action="store_true",
+        help="do not adopt finished runs of other sweeps in DIR that are the same computation (or the same training) as a run not started yet: compute every run here",
     )
     rp.add_argument(
         "--publish",

@@ -19,7 +19,12 @@ annotates the function (it registers nothing):
 * or ``defaults``: a dict; spec keys not in it are errors, values must have the default's type
   (an int is accepted for a float and converted);
 * ``report``: the report's default metrics, e.g. ``{"metrics": ["best_cost"], "x":
-  "evaluations", "logy": True}``.
+  "evaluations", "logy": True}``;
+* ``trains_as``, ``evaluation_keys``, ``training_files``: for a learner that trains and then
+  evaluates, the learner whose training it runs (by name, e.g. ``"mpo"``), the config keys
+  that only change the evaluation after training, and the files that hold the finished
+  training (enough to resume it). Runs whose trainings are the same may then share one
+  (:mod:`myomorph.experiments.reuse`).
 
 The resolved config is the defaults updated by the spec.
 """
@@ -51,17 +56,29 @@ class LearnerError(LookupError):
 
 
 def learner(
-    *, config: Any = None, defaults: dict | None = None, report: dict | None = None
+    *,
+    config: Any = None,
+    defaults: dict | None = None,
+    report: dict | None = None,
+    trains_as: str | None = None,
+    evaluation_keys: tuple[str, ...] = (),
+    training_files: tuple[str, ...] = (),
 ) -> Callable[[Learner], Learner]:
-    """Decorator: annotate a learner function with its config and report defaults (see the
-    module docstring). It registers nothing: the name lives in :data:`LEARNERS`."""
+    """Decorator: annotate a learner function with its config and report defaults, and what
+    its training is (see the module docstring). It registers nothing: the name lives in
+    :data:`LEARNERS`."""
     if config is not None and defaults is not None:
         raise ValueError("give a learner either a config class or a defaults dict, not both")
+    if (evaluation_keys or training_files) and trains_as is None:
+        raise ValueError("evaluation_keys and training_files describe a training: give trains_as too")
 
     def decorate(fn: Learner) -> Learner:
         fn.config = config
         fn.defaults = copy.deepcopy(defaults) if defaults is not None else None
         fn.report_defaults = copy.deepcopy(report) if report is not None else None
+        fn.trains_as = trains_as
+        fn.evaluation_keys = tuple(evaluation_keys)
+        fn.training_files = tuple(training_files)
         return fn
 
     return decorate

@@ -105,6 +105,7 @@ def reproduce(
     run: bool = True,
     publish: str | Path | None = None,
     preface: str = "",
+    reuse: bool = True,
     log=None,
 ) -> Path:
     """Run the study specs at ``budget`` into ``out``, report them, write the claims page.
@@ -120,6 +121,8 @@ def reproduce(
         publish: also write ``publish/results.md``, the same page with small copies of the
             figures in ``publish/results/`` (for a repository's docs, e.g. ``docs``).
         preface: markdown put under the page's title (what was run, what is missing).
+        reuse: runs not started yet adopt finished runs (or trainings) of the other sweeps
+            in ``out`` (:mod:`myomorph.experiments.reuse`), as for ``myomorph run``.
 
     Returns:
         The page's path, ``out/reproduce-<budget>.md``.
@@ -133,7 +136,9 @@ def reproduce(
     for name in names:
         spec = load_spec(name)
         if run:
-            result = run_spec(spec, out, budget=budget, backend=backend, workers=workers, address=address, log=log)
+            result = run_spec(
+                spec, out, budget=budget, backend=backend, workers=workers, address=address, reuse=reuse, log=log
+            )
             status[name] = str(result)
             status.update(
                 run_follow_ups(

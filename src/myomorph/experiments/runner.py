@@ -7,7 +7,10 @@
 - an interrupted run (killed, crashed, Ctrl-C) resumes from its checkpoint;
 - a failed run (``error.json``) is retried on the next invocation, resuming from its
   checkpoint if it has one, unless ``retry_failed=False`` (CLI ``--skip-failed``); delete a
-  run's directory to recompute it from scratch.
+  run's directory to recompute it from scratch;
+- a run not started yet adopts a finished run of the same computation (or of the same
+  training) from another sweep of the output root instead of computing it again
+  (:mod:`myomorph.experiments.reuse`), unless ``reuse=False`` (CLI ``--no-reuse``).
 
 A run's failure is recorded in its ``error.json`` and never stops the sweep. When the process
 computing a run dies (segfault, out of memory), the driver records ``error.json`` for it
@@ -30,6 +33,7 @@ from myomorph.rundir.run import UNRECORDED, error_info
 
 from .backends import BACKENDS, WorkerDied, make_backend
 from .learners import get_learner, learner_report_defaults
+from .reuse import adopt, adoptable, find_source, finished_runs
 from .spec import RunSpec, Spec, load_spec, resolve_budget
 
 
@@ -204,6 +208,32 @@ def _record_in_sweep(sweep_dir: Path, outcome: dict, invocation: str, log: Calla
     return why
 
 
+def _adopt_pending(
+    statuses: list[RunStatus],
+    by_id: dict[str, RunSpec],
+    restart: set[str],
+    root: Path,
+    sweep_dir: Path,
+    log: Callable[[str], None],
+) -> int:
+    """Adopt finished runs of other sweeps under ``root`` for this sweep's pending runs;
+    returns how many were adopted."""
+    pending = [st for st in statuses if st.status == "pending" and st.run_id not in restart and adoptable(st.dir)]
+    sources = finished_runs(root, exclude=sweep_dir) if pending else []
+    adopted = 0
+    for st in pending:
+        record = by_id[st.run_id].record()
+        found = find_source(record, sources)
+        if found is None:
+            continue
+        source, kind = found
+        adopt(record, st.dir, source, kind)
+        adopted += 1
+        then = "done" if kind == "run" else "resumes from its finished training"
+        log(f"{st.run_id}: adopted the {kind} of {source.dir.parent.name}/{source.dir.name} ({then})")
+    return adopted
+
+
 def _log_to_stderr(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
@@ -220,6 +250,7 @@ def run_spec(
     log: Callable[[str], None] | None = _log_to_stderr,
     restart_runs: list[str] | tuple[str, ...] = (),
     budget: str | None = None,
+    reuse: bool = True,
 ) -> SweepResult:
     """Run (or continue) a sweep into ``OUT/<spec name>[-quick|-medium]/`` and return its status.
 
@@ -237,6 +268,8 @@ def run_spec(
         retry_failed: recompute runs that failed before (default); False leaves them failed.
         restart_runs: ids of runs to compute again from the start (their result, checkpoint
             and metrics are discarded first), e.g. one whose checkpoint is corrupt.
+        reuse: let runs not started yet adopt finished runs (or trainings) of other sweeps in
+            ``out`` (:mod:`myomorph.experiments.reuse`).
         log: where progress lines go (None: silent).
     """
     if backend not in BACKENDS:
@@ -262,6 +295,8 @@ def run_spec(
         )
     skip = {"done", "running"} | (set() if retry_failed else {"failed"})
     statuses = sweep_statuses(runs, sweep_dir)
+    if reuse and _adopt_pending(statuses, by_id, restart, Path(out), sweep_dir, log):
+        statuses = sweep_statuses(runs, sweep_dir)
     todo = [st for st in statuses if st.status not in skip or st.run_id in restart]
     found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses).counts.items() if n)
     log(

@@ -39,6 +39,13 @@ def _mpo():
     return get_learner("mpo")
 
 
+def _trains_as_mpo(extra: dict) -> dict:
+    """The ``learner`` annotation of an evaluation after ``mpo``'s training: its keys and
+    ``mpo``'s own evaluation keys act after training, so the training is ``mpo``'s."""
+    mpo = _mpo()
+    return dict(trains_as="mpo", evaluation_keys=(*mpo.evaluation_keys, *extra), training_files=mpo.training_files)
+
+
 def _policy_dir(run_dir: Path) -> Path:
     """Where the trained policy of an ``mpo`` run lives (its ``mpo/`` folder, if it has one)."""
     return run_dir / "mpo" if (run_dir / "mpo").is_dir() else run_dir
@@ -57,7 +64,11 @@ def _train(config: dict, run, extra: dict) -> tuple[dict, object]:
     return result, load_policy(_policy_dir(run.run_dir))
 
 
-@learner(defaults={**learner_defaults(_mpo()), **FORCES_KEYS}, report=learner_report_defaults(_mpo()))
+@learner(
+    defaults={**learner_defaults(_mpo()), **FORCES_KEYS},
+    report=learner_report_defaults(_mpo()),
+    **_trains_as_mpo(FORCES_KEYS),
+)
 def run_mpo_forces(config: dict, run) -> dict:
     """Train MPO, then evaluate the policy on the random-force grid (``forces.npz``)."""
     from myomorph.studies import hopping
@@ -102,7 +113,11 @@ def peak_torques(policy, env_id: str, env_kwargs: dict, episodes: int, seed: int
     return dict(zip(joints, peak.tolist()))
 
 
-@learner(defaults={**learner_defaults(_mpo()), **PEAK_KEYS}, report=learner_report_defaults(_mpo()))
+@learner(
+    defaults={**learner_defaults(_mpo()), **PEAK_KEYS},
+    report=learner_report_defaults(_mpo()),
+    **_trains_as_mpo(PEAK_KEYS),
+)
 def run_mpo_peaks(config: dict, run) -> dict:
     """Train MPO, then record the policy's peak joint torques (``peak_torques.json``)."""
     result, policy = _train(config, run, PEAK_KEYS)

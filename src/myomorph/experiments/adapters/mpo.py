@@ -13,7 +13,9 @@ import gymnasium as gym
 from myomorph.envs import agent_preset
 from myomorph.experiments.learners import learner
 from myomorph.rl.config import MPOConfig, TrainSchedule
+from myomorph.rl.policy_file import POLICY
 from myomorph.rl.trainer import REPORT, train
+from myomorph.rundir import store
 
 MPO_DEFAULTS = {
     # the env: either env_id, or task + morphology (env_id = myomorph/<task>-<morphology>-v0)
@@ -56,13 +58,26 @@ def training_config(config: dict) -> dict:
         except ValueError as err:
             raise ValueError(f"mpo: agent_preset: {err}") from None
     agent.update(config["agent"] or {})
-    skip = {"task", "morphology", "agent_preset", "robustness", "robustness_goals"}
+    skip = {"task", "morphology", "agent_preset", *EVALUATION_KEYS}
     out = {k: v for k, v in config.items() if k not in skip and v is not None}
     out.update(env_id=env_id, agent=agent)
     return out
 
 
-@learner(defaults=MPO_DEFAULTS, report=REPORT)
+#: The keys of MPO_DEFAULTS that act after training only (the training ignores them).
+EVALUATION_KEYS = ("robustness", "robustness_goals")
+#: What a finished training leaves that resuming it needs (the trainer's checkpoint, its
+#: metrics rows and the policy file), and the versions it ran with.
+TRAINING_FILES = (store.CHECKPOINT, store.METRICS, POLICY, store.VERSIONS)
+
+
+@learner(
+    defaults=MPO_DEFAULTS,
+    report=REPORT,
+    trains_as="mpo",
+    evaluation_keys=EVALUATION_KEYS,
+    training_files=TRAINING_FILES,
+)
 def run_mpo(config: dict, run) -> dict:
     """Train MPO as the config says (keys of ``MPO_DEFAULTS``), resuming if interrupted."""
     settings = training_config(config)

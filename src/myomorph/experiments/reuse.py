@@ -1,0 +1,145 @@
+"""Finished runs that a sweep adopts instead of computing them again.
+
+Studies share runs: Fig. 4's muscle and torque RL runs are Fig. 3's precise-reaching runs, and
+Fig. 8's runs train exactly as Fig. 3's do before they evaluate the policy under loads. When
+:func:`~myomorph.experiments.runner.run_spec` is about to compute a run that has no directory
+yet, it looks for a finished run of the same computation among the other sweeps of the output
+root (``OUT/*/<run>``) and adopts it:
+
+* **the same run** (the same learner function, seed and resolved config; the run id's hash
+  is then the same too): every file is copied and the run is done;
+* **the same training** (the learner declares ``evaluation_keys`` and ``trains_as`` with
+  :func:`~myomorph.experiments.learners.learner`, and the two configs differ only in those
+  keys): the learner's ``training_files`` (checkpoint, metrics, policy) are copied, and the
+  run then resumes from the finished training's checkpoint, which leaves only the evaluation
+  to compute. Resuming is exact (the trainer's checkpoints are), so the result is the one a
+  run from scratch would give.
+
+The adopted run's ``events.jsonl`` starts with the source's events and records an
+``adopted`` event (``from``: the source directory, ``kind``: ``run`` or ``training``), so its
+origin stays visible; ``config.json`` is the adopting sweep's own record. Runs that exist in
+the sweep already (partial, failed, done) are never replaced. ``myomorph run --no-reuse`` and
+``myomorph reproduce --no-reuse`` compute everything themselves.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from myomorph.rundir import store
+
+from .learners import LearnerError, get_learner
+from .spec import canonical_json
+
+#: Files of a run directory that are the run's own bookkeeping, never copied.
+_BOOKKEEPING = (store.CONFIG, store.EVENTS, store.LOCK, store.ERROR)
+#: What a run directory may hold and still adopt: an attempt that stopped before it wrote
+#: anything but its record.
+_BEFORE_ANY_WORK = {store.CONFIG, store.EVENTS, store.VERSIONS}
+
+
+@dataclass(frozen=True)
+class Source:
+    """A finished run another sweep may adopt."""
+
+    dir: Path
+    run_key: tuple
+    training_key: tuple | None
+
+
+def _where(fn) -> str:
+    return f"{fn.__module__}:{fn.__qualname__}"
+
+
+def run_key(learner: str, seed: int, config: dict) -> tuple | None:
+    """What makes two runs the same computation: the learner function, seed and config."""
+    try:
+        fn = get_learner(learner)
+    except LearnerError:
+        return None
+    return (_where(fn), int(seed), canonical_json(config))
+
+
+def training_key(learner: str, seed: int, config: dict) -> tuple | None:
+    """What makes two runs' trainings the same (None for learners without ``trains_as``):
+    the training learner, the seed and the config without the ``evaluation_keys``."""
+    try:
+        fn = get_learner(learner)
+        trains_as = getattr(fn, "trains_as", None)
+        if trains_as is None:
+            return None
+        trainer = get_learner(trains_as)
+    except LearnerError:
+        return None
+    drop = set(getattr(fn, "evaluation_keys", ()))
+    return (_where(trainer), int(seed), canonical_json({k: v for k, v in config.items() if k not in drop}))
+
+
+def finished_runs(root: Path, exclude: Path | None = None) -> list[Source]:
+    """The finished runs in the sweeps under ``root`` (``root/<sweep>/<run>/``), except those
+    of the sweep directory ``exclude``. Unreadable or corrupt records are passed over."""
+    out = []
+    for config_path in sorted(Path(root).glob(f"*/*/{store.CONFIG}")):
+        run_dir = config_path.parent
+        if exclude is not None and run_dir.parent.resolve() == Path(exclude).resolve():
+            continue
+        if not store.has_result(run_dir):
+            continue
+        try:
+            record = store.read_json(config_path)
+        except (store.CorruptFile, OSError):
+            continue
+        if not isinstance(record, dict) or not {"learner", "seed", "config"} <= record.keys():
+            continue
+        key = run_key(record["learner"], record["seed"], record["config"])
+        if key is not None:
+            out.append(Source(run_dir, key, training_key(record["learner"], record["seed"], record["config"])))
+    return out
+
+
+def find_source(record: dict, sources: list[Source]) -> tuple[Source, str] | None:
+    """The run ``record`` can adopt, and how (``"run"`` or ``"training"``), or None."""
+    key = run_key(record["learner"], record["seed"], record["config"])
+    for source in sources:
+        if key is not None and source.run_key == key:
+            return source, "run"
+    tkey = training_key(record["learner"], record["seed"], record["config"])
+    for source in sources:
+        if tkey is not None and source.training_key == tkey:
+            return source, "training"
+    return None
+
+
+def adoptable(run_dir: Path) -> bool:
+    """Whether ``run_dir`` is new, or holds only the record of an attempt that did no work."""
+    run_dir = Path(run_dir)
+    return not run_dir.exists() or {p.name for p in run_dir.iterdir()} <= _BEFORE_ANY_WORK
+
+
+def adopt(record: dict, run_dir: Path, source: Source, kind: str) -> None:
+    """Fill ``run_dir`` (:func:`adoptable`) from ``source``: every file for ``kind == "run"``,
+    the learner's ``training_files`` for ``kind == "training"``; then this run's
+    ``config.json``, and the events: the source's, this directory's own, an ``adopted`` one."""
+    run_dir = Path(run_dir)
+    if not adoptable(run_dir):
+        raise FileExistsError(f"{run_dir} holds work of its own: a run is adopted only into a new directory")
+    own_events = (run_dir / store.EVENTS).read_bytes() if (run_dir / store.EVENTS).exists() else b""
+    (run_dir / store.VERSIONS).unlink(missing_ok=True)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if kind == "run":
+        names = [p.name for p in source.dir.iterdir() if p.name not in _BOOKKEEPING]
+    else:
+        training = getattr(get_learner(record["learner"]), "training_files", ())
+        names = [n for n in training if (source.dir / n).exists()]
+    for name in names:
+        src = source.dir / name
+        if src.is_dir():
+            shutil.copytree(src, run_dir / name)
+        else:
+            shutil.copy2(src, run_dir / name)
+    store.atomic_write_json(run_dir / store.CONFIG, store.to_jsonable(record))
+    events = (source.dir / store.EVENTS).read_bytes() if (source.dir / store.EVENTS).exists() else b""
+    store.atomic_write_bytes(run_dir / store.EVENTS, events + own_events)
+    store.append_event(run_dir, "adopted", kind=kind, **{"from": str(source.dir)})

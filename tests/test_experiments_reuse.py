@@ -1,0 +1,131 @@
+"""Runs shared between sweeps: a pending run adopts a finished run of the same computation,
+or of the same training, from another sweep of the output root (myomorph.experiments.reuse)."""
+
+import json
+
+import pytest
+
+from myomorph.experiments import LEARNERS, load_spec, run_spec
+from myomorph.experiments.learners import learner
+from myomorph.experiments.reuse import adopt, finished_runs, run_key, training_key
+from myomorph.experiments.store import read_events
+
+TRAININGS = []  # (seed, steps) of every training the test learner computed
+
+
+@learner(
+    defaults={"steps": 3, "extra": 0.0},
+    trains_as="test-train",
+    evaluation_keys=("extra",),
+    training_files=("checkpoint.pkl", "metrics.csv"),
+)
+def train_then_evaluate(config: dict, run) -> dict:
+    """Trains (a checkpointed sum, one metrics row per step), then evaluates with ``extra``."""
+    state = run.load_checkpoint()
+    if state is None:
+        state = {"step": 0, "w": 0.0}
+    while state["step"] < config["steps"]:
+        state["step"] += 1
+        state["w"] += run.seed * state["step"]
+        run.log_metrics({"step": state["step"], "w": state["w"]})
+        run.save_checkpoint(state)
+        if state["step"] == 1:
+            TRAININGS.append((run.seed, config["steps"]))
+    return {"w": state["w"], "score": state["w"] * config["extra"]}
+
+
+SPEC = """
+name = "{name}"
+learner = "test-train"
+seeds = [1, 2]
+[base]
+steps = {steps}
+extra = {extra}
+"""
+
+
+@pytest.fixture
+def test_learner(monkeypatch):
+    monkeypatch.setitem(LEARNERS, "test-train", f"{__name__}:train_then_evaluate")
+    TRAININGS.clear()
+
+
+def sweep(tmp_path, name, steps=3, extra=1.0, **kwargs):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(SPEC.format(name=name, steps=steps, extra=extra))
+    lines = []
+    result = run_spec(path, tmp_path / "out", backend="serial", log=lines.append, **kwargs)
+    return result, lines
+
+
+def test_the_same_run_in_another_sweep_is_adopted_not_computed(tmp_path, test_learner):
+    first, _ = sweep(tmp_path, "a")
+    assert first.ok and TRAININGS == [(1, 3), (2, 3)]
+    second, lines = sweep(tmp_path, "b")
+    assert second.ok and TRAININGS == [(1, 3), (2, 3)]  # nothing trained again
+    for a, b in zip(first.runs, second.runs, strict=True):
+        assert a.run_id == b.run_id  # the same config: the same id
+        assert json.loads((b.dir / "result.json").read_text()) == json.loads((a.dir / "result.json").read_text())
+        assert (b.dir / "metrics.csv").read_text() == (a.dir / "metrics.csv").read_text()
+        assert json.loads((b.dir / "config.json").read_text())["spec"] == "b"  # its own record
+        events = read_events(b.dir)
+        assert [e["event"] for e in events][-2:] == ["done", "adopted"]
+        assert events[-1]["kind"] == "run" and events[-1]["from"] == str(a.dir)
+    assert sum("adopted the run of a/" in line for line in lines) == 2
+
+
+def test_the_same_training_is_adopted_and_only_the_evaluation_computed(tmp_path, test_learner):
+    first, _ = sweep(tmp_path, "a", extra=1.0)
+    second, lines = sweep(tmp_path, "b", extra=2.5)
+    assert second.ok and TRAININGS == [(1, 3), (2, 3)]  # the trainings were not repeated
+    scratch, _ = sweep(tmp_path, "c", extra=2.5, reuse=False)  # the same sweep, computed
+    assert TRAININGS == [(1, 3), (2, 3), (1, 3), (2, 3)]
+    for a, b, c in zip(first.runs, second.runs, scratch.runs, strict=True):
+        assert a.run_id != b.run_id  # other configs, other ids
+        got = json.loads((b.dir / "result.json").read_text())
+        assert got == json.loads((c.dir / "result.json").read_text())  # what computing it gives
+        assert got["score"] == 2.5 * got["w"]
+        kinds = [e.get("kind") for e in read_events(b.dir) if e["event"] == "adopted"]
+        assert kinds == ["training"]
+    assert sum("adopted the training of a/" in line for line in lines) == 2
+
+
+def test_other_trainings_and_runs_with_work_of_their_own_are_not_adopted(tmp_path, test_learner):
+    sweep(tmp_path, "a", steps=3)
+    sweep(tmp_path, "b", steps=4)  # another training
+    assert TRAININGS == [(1, 3), (2, 3), (1, 4), (2, 4)]
+    result, lines = sweep(tmp_path, "b", steps=4)  # finished: skipped, nothing adopted
+    assert result.ok and not any("adopted" in line for line in lines)
+    (source,) = [s for s in finished_runs(tmp_path / "out") if s.dir.parent.name == "a"][:1]
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    (busy / "metrics.csv").write_text("step\n1\n")
+    record = json.loads((source.dir / "config.json").read_text())
+    with pytest.raises(FileExistsError, match="work of its own"):
+        adopt(record, busy, source, "run")
+
+
+def test_shipped_specs_share_what_they_should():
+    """The medium arm RL studies: Fig. 4's muscle and torque runs are Fig. 3's precise runs,
+    Fig. 8's training is Fig. 3's (it only adds the load evaluation); the hopping force
+    learner trains as mpo does."""
+    fig3 = {r.run_id: r for r in load_spec("fig3_rl_reaching").expand(budget="medium")}
+    fig4 = {r.run_id: r for r in load_spec("fig4_pd_rl").expand(budget="medium")}
+    fig8 = {r.run_id: r for r in load_spec("fig8_robustness").expand(budget="medium")}
+
+    def keys(r, of):
+        return of(r.learner, r.seed, r.config)
+
+    precise = {(r.config["morphology"], r.seed): r for r in fig3.values() if r.config["task"] == "ArmReachPrecise"}
+    for r in fig4.values():
+        if r.config["morphology"] in ("muscle", "torque"):
+            assert keys(r, run_key) == keys(precise[r.config["morphology"], r.seed], run_key)
+    for r in fig8.values():
+        twin = precise[r.config["morphology"], r.seed]
+        assert keys(r, run_key) != keys(twin, run_key)
+        assert keys(r, training_key) == keys(twin, training_key)
+    config = {**load_spec("fig3_rl_hopping").expand(budget="medium")[0].config}
+    forces = {**config, "forces_episodes": 7}
+    assert training_key("mpo-forces", 1, forces) == training_key("mpo", 1, config)
+    assert training_key("mpo", 1, {**config, "steps": 5}) != training_key("mpo", 1, config)
+    assert training_key("cmaes", 1, {}) is None  # no trains_as: no training to share
