@@ -129,3 +129,19 @@ def test_shipped_specs_share_what_they_should():
     assert training_key("mpo-forces", 1, forces) == training_key("mpo", 1, config)
     assert training_key("mpo", 1, {**config, "steps": 5}) != training_key("mpo", 1, config)
     assert training_key("cmaes", 1, {}) is None  # no trains_as: no training to share
+
+
+def test_the_30_nm_actuator_sweep_trains_only_the_low_pass_actuators_anew():
+    """Suppl. Fig. 17 at the medium budget: muscle and torque train as Fig. 3's precise runs,
+    PD as Fig. 4's (only the chaotic-load evaluation differs)."""
+    trained = {
+        training_key(r.learner, r.seed, r.config)
+        for name in ("fig3_rl_reaching", "fig4_pd_rl")
+        for r in load_spec(name).expand(budget="medium")
+    }
+    new = sorted(
+        (r.config["morphology"], r.seed)
+        for r in load_spec("actuators_30nm").expand(budget="medium")
+        if training_key(r.learner, r.seed, r.config) not in trained
+    )
+    assert new == [("lowpass-fast", 1), ("lowpass-fast", 2), ("lowpass-slow", 1), ("lowpass-slow", 2)]
