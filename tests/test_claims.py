@@ -409,3 +409,32 @@ def test_reproduce_publishes_the_page_with_small_copies_of_its_figures(tmp_path)
     own = page.read_text()
     assert "toy-quick/report/report.md" in own
     assert own.split("## Claims")[1] != published.split("## Claims")[1]
+
+
+def test_an_rl_row_names_the_groups_that_solved_the_task(tmp_path):
+    """One group solving is not enough for a verdict: the row stays "inconclusive (budget)"
+    and says which group got its hand within 2 cm, and the updates of each run."""
+    runs, metrics = [], []
+    for seed in (1, 2):
+        for morph, final in (("muscle", 0.10), ("torque", 0.011)):
+            runs.append(({"morphology": morph}, seed, {"test_return_mean": -1500.0 - 100 * final + seed}))
+            metrics.append({"updates": [30.0, 60.0], "test_final_distance_mean": [0.5, final]})
+    sweep = _fake_sweep(tmp_path, "rl", runs, metrics=metrics)
+    claim = Claim(
+        "rl",
+        "rl",
+        "less",
+        {"morphology": "muscle"},
+        ({"morphology": "torque"},),
+        metric="test_return_mean",
+        higher_is_better=True,
+        rl=True,
+    )
+    res = evaluate(claim, sweep, "medium")
+    assert res.verdict == "inconclusive (budget)"
+    assert "< 2 cm): muscle no, torque yes; updates per run: 60, 60, 60, 60" in res.note
+    for m in metrics:
+        m["test_final_distance_mean"][-1] = 0.015
+    solved = _fake_sweep(tmp_path / "b", "rl", runs, metrics=metrics)
+    res = evaluate(claim, solved, "medium")
+    assert res.verdict != "inconclusive (budget)" and "muscle yes, torque yes" in res.note

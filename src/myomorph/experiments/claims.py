@@ -46,7 +46,8 @@ A group with fewer than 2 runs is "inconclusive (n = 1)"; a spread over a single
 "inconclusive (budget: one <axis> value)". RL claims (``rl=True``) also need runs that learn the
 task: unless every compared group has a run whose mean final hand-goal distance (a
 ``*distance*`` metrics column, m) is under ``solved_distance``, the verdict is
-"inconclusive (budget)" with the updates each run got (metrics column ``updates``).
+"inconclusive (budget)"; the row's note says which groups solved it and the updates each run
+got (metrics column ``updates``).
 """
 
 from __future__ import annotations
@@ -600,16 +601,20 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
     if claim.rl:
         runs = [r for rs in loaded for r in rs]
         solved, updates = _rl_progress(runs, filters, claim.solved_distance)
-        note = "updates per run: " + (", ".join(str(u) for u in updates) or "none")
-        if not solved:
+        cm = f"{claim.solved_distance * 100:g} cm"
+        note = f"solved (a run's final hand-goal distance < {cm}): " + ", ".join(
+            f"{g.label} {'yes' if ok else 'no'}" for g, ok in zip(groups, solved, strict=True)
+        )
+        note += "; updates per run: " + (", ".join(str(u) for u in updates) or "none")
+        if not all(solved):
             return ClaimResult(claim, budget, groups, "inconclusive (budget)", note)
     result = verdict(claim.kind, groups[0], groups[1:], claim.higher_is_better)
     return ClaimResult(claim, budget, groups, result, note)
 
 
-def _rl_progress(runs, filters, solved_distance: float) -> tuple[bool, list[int]]:
-    """Whether every compared group has a run that solved the task, and the runs' updates."""
-    updates, solved_groups = [], 0
+def _rl_progress(runs, filters, solved_distance: float) -> tuple[list[bool], list[int]]:
+    """Whether each compared group has a run that solved the task, and the runs' updates."""
+    updates, solved = [], []
     for filt in filters:
         ok = False
         for r in (r for r in runs if _matches(r.cell, filt)):
@@ -623,8 +628,8 @@ def _rl_progress(runs, filters, solved_distance: float) -> tuple[bool, list[int]
                     and values[np.isfinite(values)][-1] < solved_distance
                 ):
                     ok = True
-        solved_groups += ok
-    return solved_groups == len(filters), updates
+        solved.append(ok)
+    return solved, updates
 
 
 def _metric_text(claim: Claim) -> str:
