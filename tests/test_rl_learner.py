@@ -26,10 +26,12 @@ robustness_goals = 2
 """
 
 
-def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path):
+def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path, capsys):
     result = run_spec(parse_spec(SPEC), tmp_path, backend="serial", log=None)
     assert result.ok, result
     run_dir = result.runs[0].dir
+    # a sweep's MPO run shows its progress: the runner's line, the last epoch always
+    assert f"[{result.runs[0].run_id}] 400/400 (100%)" in capsys.readouterr().err
     res = json.loads((run_dir / "result.json").read_text())
     assert res["steps"] == 400 and np.isfinite(res["test_return_mean"])
     assert set(res["robustness"]) == {"none", "dynamic 1.5 kg", "chaotic 1.0 kg"}

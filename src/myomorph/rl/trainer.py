@@ -133,7 +133,8 @@ def train(
         epoch_steps: environment steps per epoch (logging, testing, checkpointing unit).
         resume: continue from the checkpoint if there is one; False starts afresh.
         checkpoint_every: write a checkpoint every this many epochs (and at the end).
-        verbose: print a progress line per epoch.
+        verbose: print a progress line per epoch; without it a run of the runner (``run``) prints
+            the runner's progress line (run id, steps, rate, ETA) instead.
         vector_context: multiprocessing start method of the ``AsyncVectorEnv``.
         run: a ``RunContext`` to write through instead of ``out_dir`` (the runner's learner).
 
@@ -345,6 +346,8 @@ def _run(
             if verbose:
                 rate = (agent.steps - session_steps0) / max(now - session_start, 1e-9)
                 print(progress_line(row, total_steps, (total_steps - agent.steps) / rate), flush=True)
+            elif run is not None:  # a sweep's run: the runner's line (run id, steps, rate, ETA)
+                run.progress(agent.steps, total_steps, unit="step")
             done = agent.steps >= total_steps
             if run is not None and (done or counters["epoch"] % checkpoint_every == 0):
                 counters["wall_time"] = row["time"]
