@@ -105,6 +105,19 @@ and new code at ``--generations 30``, back to back twice (``PYTHONPATH`` to each
 10.0 / 7.7 s and 9.9 / 8.9 s (0.77x, 0.90x), torque 6.9 / 5.7 s and 7.0 / 6.4 s. So the A/B
 shows the gain, but the full 100-generation run did not fall under 30 s here: muscle <= 1.5x
 torque is met, and < 30 s is still not shown.
+
+The next session, the same code (at 3721d77 and after), ``python benchmarks/oc_speed.py`` on the
+quiet machine (first at the session's start, load average 0.8; then three times with the
+background RL study paused by SIGSTOP, load average from the paused processes only):
+
+    muscle 31.1 s, torque 21.4 s, 1.45x  (session start)
+    muscle 28.7 s, torque 20.3 s, 1.42x
+    muscle 26.0 s, torque 18.5 s, 1.40x
+    muscle 27.1 s, torque 19.1 s, 1.42x
+
+Best costs 142.45 / 171.38 in every run. Three of four runs are under 30 s, and every one is at
+most 1.5x torque; the machine's own speed moves by about 15 % between runs (the torque run
+alone: 18.5-21.4 s), which is the spread of the muscle runs too.
 """
 
 from __future__ import annotations
