@@ -92,3 +92,25 @@ def test_pd_gains_applies_the_gains_it_is_given():
     env.morphology.apply_action(env.model, env.data, np.array([1.0, 1.0, 0.0, 0.0]))
     mujoco.mj_forward(env.model, env.data)
     np.testing.assert_allclose(np.abs(env.data.qfrc_actuator), [30.0, 30.0])  # the joint limit
+
+
+def test_pd_gains_ranges_per_joint():
+    from myomorph.envs.base import MorphologyEnv
+    from myomorph.models import arm_mujoco
+    from myomorph.tasks import Reaching
+
+    kwargs = {"target": [0.5, -0.2], "tau_max": 1e3, "kp_max": [100.0, 400.0], "kd_max": [10.0, 20.0]}
+    env = MorphologyEnv(arm_mujoco(), "pd-gains", Reaching(qvel_noise=0.0), morphology_kwargs=kwargs)
+    env.reset(seed=0)
+    env.data.qpos[:] = [0.1, 0.3]
+    env.data.qvel[:] = [0.5, -1.0]
+    action = np.array([0.25, 0.5, 0.1, 1.0])
+    env.morphology.apply_action(env.model, env.data, action)
+    import mujoco
+
+    mujoco.mj_forward(env.model, env.data)
+    kp, kd = action[:2] * [100.0, 400.0], action[2:] * [10.0, 20.0]
+    expected = kp * (np.array([0.5, -0.2]) - env.data.qpos) - kd * env.data.qvel
+    np.testing.assert_allclose(env.data.qfrc_actuator, expected, atol=1e-12)
+    with pytest.raises(ValueError, match="kd_max"):
+        MorphologyEnv(arm_mujoco(), "pd-gains", Reaching(), morphology_kwargs={"kd_max": [10.0, -1.0], "tau_max": 30.0})

@@ -178,7 +178,9 @@ class PDGains(_JointMotors):
 
     Args:
         target: q_hat per joint (rad); default 90 degrees, the smooth-reaching target.
-        kp_max, kd_max: the largest gains an action can ask for (N m/rad, N m s/rad).
+        kp_max, kd_max: the largest gains an action can ask for (N m/rad, N m s/rad), one for
+            all joints or one per joint. A body's domain may centre them on its hand-tuned PD
+            gains (ArmHill: twice them, so the action 0.5 is the tuned controller).
         tau_max: torque limit per joint (N m).
     """
 
@@ -187,41 +189,44 @@ class PDGains(_JointMotors):
     def __init__(
         self,
         target: float | list[float] = np.pi / 2,
-        kp_max: float = 300.0,
-        kd_max: float = 50.0,
+        kp_max: float | list[float] = 300.0,
+        kd_max: float | list[float] = 50.0,
         tau_max: float | list[float] | None = None,
     ) -> None:
         super().__init__(tau_max)
         check_positive("pd-gains", kp_max=kp_max, kd_max=kd_max)
-        self._target_arg, self.kp_max, self.kd_max = target, float(kp_max), float(kd_max)
-        self.target = np.zeros(0)
+        self._target_arg, self._kp_max_arg, self._kd_max_arg = target, kp_max, kd_max
+        self.target = self.kp_max = self.kd_max = np.zeros(0)
 
     def actuator_names(self) -> list[str]:
         return [f"{j}_kp" for j in self._joints] + [f"{j}_kd" for j in self._joints]
 
     def build(self, spec: mujoco.MjSpec, body: BodyModel) -> None:
         self._prepare(body)
-        self.target = per_joint("pd-gains", "target", self._target_arg, len(self._joints))
+        n = len(self._joints)
+        self.target = per_joint("pd-gains", "target", self._target_arg, n)
+        self.kp_max = per_joint("pd-gains", "kp_max", self._kp_max_arg, n)
+        self.kd_max = per_joint("pd-gains", "kd_max", self._kd_max_arg, n)
         for joint, tmax in zip(self._joints, self.tau_max):
             spec.joint(joint).actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
             spec.joint(joint).actfrcrange = [-tmax, tmax]
-        for joint, q_hat in zip(self._joints, self.target):
+        for joint, q_hat, kp_max in zip(self._joints, self.target, self.kp_max):
             add_joint_actuator(
                 spec,
                 name=f"{joint}_kp",
                 joint=joint,
                 ctrlrange=(0.0, 1.0),
                 gaintype=mujoco.mjtGain.mjGAIN_AFFINE,
-                gainprm=(self.kp_max * q_hat, -self.kp_max, 0.0),
+                gainprm=(kp_max * q_hat, -kp_max, 0.0),
             )
-        for joint in self._joints:
+        for joint, kd_max in zip(self._joints, self.kd_max):
             add_joint_actuator(
                 spec,
                 name=f"{joint}_kd",
                 joint=joint,
                 ctrlrange=(0.0, 1.0),
                 gaintype=mujoco.mjtGain.mjGAIN_AFFINE,
-                gainprm=(0.0, 0.0, -self.kd_max),
+                gainprm=(0.0, 0.0, -kd_max),
             )
 
     def action_bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -31,11 +31,18 @@ TAU_MAX = (31.0, 12.0)
 #: 0.17 s (elbow) (tests/test_armhill_envs.py). The shoulder's inertia about its axis is about
 #: 0.5 kg m^2 (arm straight), the elbow's 0.1 kg m^2.
 PD_GAINS = {"kp": (150.0, 60.0), "kd": (17.0, 5.0)}
+#: pd-gains (the OC baseline, gains as the action in [0, 1]): per joint from 0 to twice the
+#: hand-tuned gains, so that the action 0.5 (where CMA-ES starts) is the tuned PD controller. The
+#: paper gives no range. The morphology's own default, 300 N m/rad and 50 N m s/rad for both
+#: joints, starts the elbow at 2.5x its tuned kp and 5x its kd; with it, fig4_pd_oc's medium
+#: runs (40 generations, seeds 1-4) cost 192.8-291.7, and 185.6-226.5 with this range (torque:
+#: 171.4-179.6); the study pd_gain_ranges compares the ranges.
+PD_GAIN_RANGES = {"kp_max": tuple(2 * k for k in PD_GAINS["kp"]), "kd_max": tuple(2 * k for k in PD_GAINS["kd"])}
 MORPHOLOGY_DEFAULTS = {
     "muscle": MUSCLE,
     "torque": {"tau_max": TAU_MAX},
     "pd": {"tau_max": TAU_MAX, **PD_GAINS},
-    "pd-gains": {"tau_max": TAU_MAX},
+    "pd-gains": {"tau_max": TAU_MAX, **PD_GAIN_RANGES},
     **ABLATIONS,
 }
 #: On ArmHill, "muscle" (and each ablation) is the detailed Hill-type muscle along the six tendons.
