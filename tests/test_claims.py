@@ -89,8 +89,10 @@ def test_claims_are_well_formed():
     for c in CLAIMS:
         assert c.spec in available_specs()
         axes = set(load_spec(c.spec).grid)
-        for filt in (c.a, *c.b, c.where):
-            assert set(filt) <= axes, (c.claim, filt)
+        other = c.b_sweep.format(suffix="") if c.b_sweep and "{sweep}" not in c.b_sweep else None
+        b_axes = set(load_spec(other).grid) if other else axes  # B from another spec's sweep
+        for filt, of in ((c.a, axes), *((f, b_axes) for f in c.b), (c.where, axes)):
+            assert set(filt) <= of, (c.claim, filt)
         assert c.across is None or c.across in axes
 
 
@@ -438,3 +440,19 @@ def test_an_rl_row_names_the_groups_that_solved_the_task(tmp_path):
     solved = _fake_sweep(tmp_path / "b", "rl", runs, metrics=metrics)
     res = evaluate(claim, solved, "medium")
     assert res.verdict != "inconclusive (budget)" and "muscle yes, torque yes" in res.note
+
+
+def test_b_groups_from_another_specs_sweep_at_the_same_budget(tmp_path):
+    """The PD gain-range rows compare pd_gain_ranges' runs with fig4_pd_oc's torque runs of the
+    same budget (b_sweep "fig4_pd_oc{suffix}")."""
+    ranges = [r for r in CLAIMS if r.spec == "pd_gain_ranges"]
+    assert len(ranges) == 3
+    kwargs = ranges[2].a["morphology_kwargs"]
+    cells = [({"morphology_kwargs": kwargs}, s, {"best_cost": 160.0 + s}) for s in (1, 2, 3)]
+    _fake_sweep(tmp_path, "pd_gain_ranges-medium", cells)
+    torque = [({"morphology": m}, s, {"best_cost": c + s}) for s in (1, 2, 3) for m, c in (("torque", 170.0),)]
+    res = evaluate(ranges[2], tmp_path / "pd_gain_ranges-medium", "medium")
+    assert res.verdict == "not run" and "fig4_pd_oc-medium" in res.note
+    _fake_sweep(tmp_path, "fig4_pd_oc-medium", torque + [({"morphology": "muscle"}, 1, {"best_cost": 1.0})])
+    res = evaluate(ranges[2], tmp_path / "pd_gain_ranges-medium", "medium")
+    assert [g.n for g in res.groups] == [3, 3] and res.verdict == "reproduced"

@@ -39,8 +39,10 @@ Each run gives one number, its *score* (``Claim.score``):
   over the x interval (1 for a curve that stays at 1).
 
 A claim's B groups may come from another sweep directory (``b_sweep``, a pattern in which
-``{sweep}`` is A's sweep directory name), e.g. a sweep generated from A's (the matched torque
-sweep of Suppl. Fig. 12, :data:`myomorph.experiments.reproduce.FOLLOW_UPS`).
+``{sweep}`` is A's sweep directory name and ``{suffix}`` its budget suffix, ``-medium`` or none),
+e.g. a sweep generated from A's (the matched torque sweep of Suppl. Fig. 12,
+:data:`myomorph.experiments.reproduce.FOLLOW_UPS`) or another spec's sweep at the same budget
+(``"fig4_pd_oc{suffix}"``).
 
 A group with fewer than 2 runs is "inconclusive (n = 1)"; a spread over a single axis value is
 "inconclusive (budget: one <axis> value)". RL claims (``rl=True``) also need runs that learn the
@@ -100,8 +102,10 @@ class Claim:
             raise ValueError(f"claim {self.claim!r}: score 'area' needs 'over' (the result key of the x values)")
         if not 0.0 < self.late <= 1.0:
             raise ValueError(f"claim {self.claim!r}: late must be in (0, 1], got {self.late!r}")
-        if self.b_sweep is not None and "{sweep}" not in self.b_sweep:
-            raise ValueError(f"claim {self.claim!r}: b_sweep must contain '{{sweep}}', got {self.b_sweep!r}")
+        if self.b_sweep is not None and "{sweep}" not in self.b_sweep and "{suffix}" not in self.b_sweep:
+            raise ValueError(
+                f"claim {self.claim!r}: b_sweep must contain '{{sweep}}' or '{{suffix}}', got {self.b_sweep!r}"
+            )
 
 
 M, T = {"morphology": "muscle"}, {"morphology": "torque"}
@@ -258,6 +262,22 @@ ARM_CLAIMS: tuple[Claim, ...] = (
             where={"task_kwargs": {"w_jerk": w}},
         )
         for w in (1e-7, 1e-6, 1e-5)
+    ),
+    *(
+        Claim(
+            f"PD gain range (ours): with kp_max {kp}, kd_max {kd} (N m/rad, N m s/rad; {why}), PD "
+            "(learned gains) improves on torque in smooth reaching (c = 0.3 s)",
+            "pd_gain_ranges",
+            "less",
+            {"morphology_kwargs": {"kp_max": kp, "kd_max": kd}},
+            (T,),
+            b_sweep="fig4_pd_oc{suffix}",
+        )
+        for kp, kd, why in (
+            (300.0, 50.0, "both joints, the morphology's default"),
+            ([300.0, 120.0], [34.0, 10.0], "shoulder, elbow: twice the hand-tuned gains, ArmHill's default"),
+            (120.0, 10.0, "both joints"),
+        )
     ),
     Claim(
         "Time-step ablation (RL): the muscle arm keeps its advantage at the 5 ms physics step",
@@ -550,7 +570,8 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
     sweep_dir = Path(sweep_dir)
     dirs = [sweep_dir]
     if claim.b_sweep:
-        dirs.append(sweep_dir.parent / claim.b_sweep.format(sweep=sweep_dir.name))
+        suffix = sweep_dir.name[len(claim.spec) :] if sweep_dir.name.startswith(claim.spec) else ""
+        dirs.append(sweep_dir.parent / claim.b_sweep.format(sweep=sweep_dir.name, suffix=suffix))
     for d in dirs:
         if not (d / "sweep.json").exists():
             return ClaimResult(claim, budget, [], "not run", f"no sweep {d.name}")
