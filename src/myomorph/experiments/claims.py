@@ -436,7 +436,17 @@ def _matches(cell: dict, filt: dict) -> bool:
 
 
 def _label(filt: dict) -> str:
-    return ", ".join(f"{v}" for v in filt.values()) or "all"
+    """A group's name from its filter's values; a table value (e.g. morphology_kwargs) as
+    ``key value`` pairs."""
+
+    def text(v) -> str:
+        if isinstance(v, dict):
+            return " ".join(f"{k} {text(x)}" for k, x in v.items())
+        if isinstance(v, (list, tuple)):
+            return "/".join(text(x) for x in v)
+        return f"{v:g}" if isinstance(v, float) else f"{v}"
+
+    return ", ".join(text(v) for v in filt.values()) or "all"
 
 
 def run_score(run, claim: Claim) -> float | None:
