@@ -145,3 +145,26 @@ def test_the_30_nm_actuator_sweep_trains_only_the_low_pass_actuators_anew():
         if training_key(r.learner, r.seed, r.config) not in trained
     )
     assert new == [("lowpass-fast", 1), ("lowpass-fast", 2), ("lowpass-slow", 1), ("lowpass-slow", 2)]
+
+
+def test_an_adoption_killed_half_way_leaves_the_run_as_it_was(tmp_path, test_learner):
+    import shutil
+    from unittest import mock
+
+    first, _ = sweep(tmp_path, "a")
+
+    calls = []
+
+    def dying_copy(src, dst, **kwargs):
+        calls.append(src)
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # killed during the second file
+        return shutil.copyfile(src, dst)
+
+    with mock.patch("myomorph.experiments.reuse.shutil.copy2", dying_copy), pytest.raises(KeyboardInterrupt):
+        sweep(tmp_path, "b")
+    run_dir = tmp_path / "out" / "b" / first.runs[0].run_id
+    assert not run_dir.exists()  # nothing half-copied where the runner would look
+    second, lines = sweep(tmp_path, "b")  # the next invocation adopts cleanly
+    assert second.ok and TRAININGS == [(1, 3), (2, 3)]
+    assert not list((tmp_path / "out" / "b").glob(".*.adopting"))

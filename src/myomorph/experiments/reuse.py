@@ -121,13 +121,18 @@ def adoptable(run_dir: Path) -> bool:
 def adopt(record: dict, run_dir: Path, source: Source, kind: str) -> None:
     """Fill ``run_dir`` (:func:`adoptable`) from ``source``: every file for ``kind == "run"``,
     the learner's ``training_files`` for ``kind == "training"``; then this run's
-    ``config.json``, and the events: the source's, this directory's own, an ``adopted`` one."""
+    ``config.json``, and the events: the source's, this directory's own, an ``adopted`` one.
+
+    The files are gathered in a sibling directory that then replaces ``run_dir`` in one rename,
+    so an adoption that is killed half-way leaves the run as it was (and a stray
+    ``.<run>.adopting`` directory, which the next adoption clears)."""
     run_dir = Path(run_dir)
     if not adoptable(run_dir):
         raise FileExistsError(f"{run_dir} holds work of its own: a run is adopted only into a new directory")
     own_events = (run_dir / store.EVENTS).read_bytes() if (run_dir / store.EVENTS).exists() else b""
-    (run_dir / store.VERSIONS).unlink(missing_ok=True)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    staging = run_dir.with_name(f".{run_dir.name}.adopting")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
     if kind == "run":
         names = [p.name for p in source.dir.iterdir() if p.name not in _BOOKKEEPING]
     else:
@@ -136,10 +141,13 @@ def adopt(record: dict, run_dir: Path, source: Source, kind: str) -> None:
     for name in names:
         src = source.dir / name
         if src.is_dir():
-            shutil.copytree(src, run_dir / name)
+            shutil.copytree(src, staging / name)
         else:
-            shutil.copy2(src, run_dir / name)
-    store.atomic_write_json(run_dir / store.CONFIG, store.to_jsonable(record))
+            shutil.copy2(src, staging / name)
+    store.atomic_write_json(staging / store.CONFIG, store.to_jsonable(record))
     events = (source.dir / store.EVENTS).read_bytes() if (source.dir / store.EVENTS).exists() else b""
-    store.atomic_write_bytes(run_dir / store.EVENTS, events + own_events)
-    store.append_event(run_dir, "adopted", kind=kind, **{"from": str(source.dir)})
+    store.atomic_write_bytes(staging / store.EVENTS, events + own_events)
+    store.append_event(staging, "adopted", kind=kind, **{"from": str(source.dir)})
+    if run_dir.exists():  # only the record of an attempt that did no work (adoptable)
+        shutil.rmtree(run_dir)
+    staging.rename(run_dir)
