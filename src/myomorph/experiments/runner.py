@@ -227,7 +227,11 @@ def _adopt_pending(
         if found is None:
             continue
         source, kind = found
-        adopt(record, st.dir, source, kind)
+        try:
+            adopt(record, st.dir, source, kind)
+        except OSError as exc:  # e.g. another runner created the run meanwhile: compute it as usual
+            log(f"{st.run_id}: not adopted from {source.dir} ({_describe(exc)}); computing it")
+            continue
         adopted += 1
         then = "done" if kind == "run" else "resumes from its finished training"
         log(f"{st.run_id}: adopted the {kind} of {source.dir.parent.name}/{source.dir.name} ({then})")
