@@ -168,3 +168,13 @@ def test_an_adoption_killed_half_way_leaves_the_run_as_it_was(tmp_path, test_lea
     second, lines = sweep(tmp_path, "b")  # the next invocation adopts cleanly
     assert second.ok and TRAININGS == [(1, 3), (2, 3)]
     assert not list((tmp_path / "out" / "b").glob(".*.adopting"))
+
+
+def test_a_run_that_cannot_be_adopted_is_computed(tmp_path, test_learner):
+    from unittest import mock
+
+    sweep(tmp_path, "a")
+    with mock.patch("myomorph.experiments.runner.adopt", side_effect=PermissionError("read-only")):
+        second, lines = sweep(tmp_path, "b")
+    assert second.ok and TRAININGS == [(1, 3), (2, 3)] * 2  # computed, not adopted
+    assert sum("not adopted" in line and "read-only" in line for line in lines) == 2
