@@ -265,7 +265,7 @@ ARM_CLAIMS: tuple[Claim, ...] = (
     ),
     *(
         Claim(
-            f"PD gain range (ours): with kp_max {kp}, kd_max {kd} (N m/rad, N m s/rad; {why}), PD "
+            f"PD gain range (ours): with {text} (N m/rad, N m s/rad; {why}), PD "
             "(learned gains) improves on torque in smooth reaching (c = 0.3 s)",
             "pd_gain_ranges",
             "less",
@@ -273,10 +273,15 @@ ARM_CLAIMS: tuple[Claim, ...] = (
             (T,),
             b_sweep="fig4_pd_oc{suffix}",
         )
-        for kp, kd, why in (
-            (300.0, 50.0, "both joints, the morphology's default"),
-            ([300.0, 120.0], [34.0, 10.0], "shoulder, elbow: twice the hand-tuned gains, ArmHill's default"),
-            (120.0, 10.0, "both joints"),
+        for kp, kd, text, why in (
+            (300.0, 50.0, "kp_max 300, kd_max 50", "both joints, the morphology's default"),
+            (
+                [300.0, 120.0],
+                [34.0, 10.0],
+                "kp_max 300/120, kd_max 34/10",
+                "shoulder/elbow: twice the hand-tuned gains, ArmHill's default",
+            ),
+            (120.0, 10.0, "kp_max 120, kd_max 10", "both joints"),
         )
     ),
     Claim(
