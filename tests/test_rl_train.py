@@ -127,8 +127,10 @@ def test_resume_is_bit_identical(tmp_path, changes):
     _assert_same_state(_weights(straight), _weights(split))
 
 
-def test_same_seed_same_numbers_other_seed_other_numbers(tmp_path):
+def test_same_seed_same_numbers_other_seed_other_numbers(tmp_path, capfd):
     _train(tmp_path / "a", 200, seed=3)
+    captured = capfd.readouterr()
+    assert captured.out == "" and "ETA" not in captured.err  # verbose=False into out_dir: quiet
     _train(tmp_path / "b", 200, seed=3)
     _train(tmp_path / "c", 200, seed=4)
     rows = {k: _reproducible(read_log(tmp_path / k / "metrics.csv")) for k in "abc"}

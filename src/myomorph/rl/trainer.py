@@ -133,8 +133,9 @@ def train(
         epoch_steps: environment steps per epoch (logging, testing, checkpointing unit).
         resume: continue from the checkpoint if there is one; False starts afresh.
         checkpoint_every: write a checkpoint every this many epochs (and at the end).
-        verbose: print a progress line per epoch; without it a run of the runner (``run``) prints
-            the runner's progress line (run id, steps, rate, ETA) instead.
+        verbose: print a progress line per epoch; without it a runner's run (``run`` given)
+            prints the runner's progress line (run id, steps, rate, ETA) instead, and a run into
+            ``out_dir`` prints nothing.
         vector_context: multiprocessing start method of the ``AsyncVectorEnv``.
         run: a ``RunContext`` to write through instead of ``out_dir`` (the runner's learner).
 
@@ -156,8 +157,10 @@ def train(
     if out_dir is None or run is not None:
         if out_dir is not None:
             raise ValueError("train: give out_dir or run, not both")
+        seed_ = run.seed if run else int(seed)
+        # a runner's run (``run``) shows the runner's progress line when not verbose
         return _train(
-            env, config, schedule, run.seed if run else int(seed), env_kwargs, run, resume, verbose, vector_context
+            env, config, schedule, seed_, env_kwargs, run, resume, verbose, vector_context, progress=run is not None
         )
     out_dir = Path(out_dir)
     record = dict(
@@ -191,6 +194,7 @@ def _train(
     resume: bool,
     verbose: bool,
     vector_context: str | None,
+    progress: bool = False,
 ) -> dict[str, Any]:
     if config.torch_threads > 0:
         torch.set_num_threads(config.torch_threads)
@@ -222,6 +226,7 @@ def _train(
             checkpoint,
             schedule.checkpoint_every,
             verbose,
+            progress and not verbose,
         )
     finally:
         envs.close()
@@ -239,6 +244,7 @@ def _run(
     checkpoint: dict | None,
     checkpoint_every: int,
     verbose: bool,
+    progress: bool,
 ) -> dict[str, Any]:
     num_envs = config.num_envs
     obs_dim = int(test_env.observation_space.shape[0])
@@ -346,7 +352,7 @@ def _run(
             if verbose:
                 rate = (agent.steps - session_steps0) / max(now - session_start, 1e-9)
                 print(progress_line(row, total_steps, (total_steps - agent.steps) / rate), flush=True)
-            elif run is not None:  # a sweep's run: the runner's line (run id, steps, rate, ETA)
+            elif progress:  # a sweep's run: the runner's line (run id, steps, rate, ETA)
                 run.progress(agent.steps, total_steps, unit="step")
             done = agent.steps >= total_steps
             if run is not None and (done or counters["epoch"] % checkpoint_every == 0):
