@@ -411,6 +411,12 @@ def test_reproduce_publishes_the_page_with_small_copies_of_its_figures(tmp_path)
     own = page.read_text()
     assert "toy-quick/report/report.md" in own
     assert own.split("## Claims")[1] != published.split("## Claims")[1]
+    # --report-only reads how far each sweep is from its run directories
+    runs = sorted((out / "toy-quick").glob("*/result.json"))
+    runs[0].unlink()
+    again = reproduce_mod.reproduce(out, "quick", specs=["toy"], claims=(claim,), run=False).read_text()
+    n = len(runs)
+    assert f"[toy](toy-quick/report/report.md): {n} runs: {n - 1} done, 1 partial" in again
 
 
 def test_an_rl_row_names_the_groups_that_solved_the_task(tmp_path):
