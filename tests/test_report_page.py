@@ -176,3 +176,11 @@ def test_report_without_sweep_json(sweep, tmp_path):
     assert "12 runs: 9 done, 2 failed, 1 incomplete" in text
     with pytest.raises(FileNotFoundError, match="no runs"):
         report(tmp_path / "rep")
+
+
+def test_grid_values_read_as_on_a_figure():
+    from myomorph.report.labels import setting_text, value_text
+
+    assert value_text(0.3) == "0.3" and value_text("muscle") == "muscle" and value_text(3) == "3"
+    assert value_text({"kp_max": [300.0, 120.0], "kd_max": 50.0}) == "kp_max 300/120 kd_max 50"
+    assert setting_text("env_kwargs", {"timestep": 0.005, "frame_skip": 2}) == "env_kwargs=timestep 0.005 frame_skip 2"

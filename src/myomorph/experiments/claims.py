@@ -60,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from myomorph.report.labels import value_text
 from myomorph.report.load import load_sweep
 from myomorph.report.rl_solve import SOLVED_DISTANCE
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
@@ -441,17 +442,8 @@ def _matches(cell: dict, filt: dict) -> bool:
 
 
 def _label(filt: dict) -> str:
-    """A group's name from its filter's values; a table value (e.g. morphology_kwargs) as
-    ``key value`` pairs."""
-
-    def text(v) -> str:
-        if isinstance(v, dict):
-            return " ".join(f"{k} {text(x)}" for k, x in v.items())
-        if isinstance(v, (list, tuple)):
-            return "/".join(text(x) for x in v)
-        return f"{v:g}" if isinstance(v, float) else f"{v}"
-
-    return ", ".join(text(v) for v in filt.values()) or "all"
+    """A group's name: its filter's values (``value_text``: a table as key-value pairs)."""
+    return ", ".join(value_text(v) for v in filt.values()) or "all"
 
 
 def run_score(run, claim: Claim) -> float | None:

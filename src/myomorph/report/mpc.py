@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .figure import default_out, new_figure
+from .labels import setting_text
 from .plots import colour_for
 
 
@@ -44,7 +45,7 @@ def plot_sweep(sweep_dir, out=None, by: str = "morphology") -> Path:
             ax.plot(t, mean, color=colour, label=f"{label} (n={len(arr)})")
             ax.fill_between(t, np.maximum(mean - std, 1e-12), mean + std, color=colour, alpha=0.2)
         ax.set(
-            title=", ".join(f"{k}={v}" for k, v in panel) or "all",
+            title=", ".join(setting_text(k, v) for k, v in panel) or "all",
             xlabel="time [s]",
             ylabel="cost so far",
             yscale="log",

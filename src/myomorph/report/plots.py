@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .labels import setting_text
 from .load import ROW, Cell, RunData, SweepData
 from .stats import iqm, mean_std, stratified_bootstrap_ci
 
@@ -145,7 +146,7 @@ def learning_curves(
             notes = [f"n={len(curves[1]) if curves else 0}"]
             notes += [f"{len(cell.failed)} failed"] if cell.failed else []
             notes += [f"{len(cell.incomplete)} unfinished"] if cell.incomplete else []
-            name = "all" if lines is None else (value if isinstance(value, str) else f"{lines}={value}")
+            name = "all" if lines is None else (value if isinstance(value, str) else setting_text(lines, value))
             label = f"{name} ({', '.join(notes)})"
             colour = colour_for(value, line_values)
             if curves is None:
@@ -157,7 +158,7 @@ def learning_curves(
             positive.append(ys[np.isfinite(ys)])
             ax.plot(grid, centre, color=colour, lw=1.6, label=label)
             bands.append((ax, grid, low, high, colour))
-        ax.set_title(", ".join(f"{a}={v}" for a, v in where.items()), fontsize=10)
+        ax.set_title(", ".join(setting_text(a, v) for a, v in where.items()), fontsize=10)
         ax.set_xlabel("row" if x == ROW else x)
         ax.set_ylabel(metric)
         ax.grid(alpha=0.3)
