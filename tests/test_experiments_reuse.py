@@ -178,3 +178,16 @@ def test_a_run_that_cannot_be_adopted_is_computed(tmp_path, test_learner):
         second, lines = sweep(tmp_path, "b")
     assert second.ok and TRAININGS == [(1, 3), (2, 3)] * 2  # computed, not adopted
     assert sum("not adopted" in line and "read-only" in line for line in lines) == 2
+
+
+def test_a_run_computed_under_other_body_defaults_is_not_adopted(tmp_path, test_learner):
+    """A run id hashes the body defaults of its time: a source whose id no longer matches its
+    record (a default changed since) is computed anew, not adopted."""
+    first, _ = sweep(tmp_path, "a")
+    config = first.runs[0].dir / "config.json"
+    record = json.loads(config.read_text())
+    record["run_id"] = record["run_id"].rsplit("-", 1)[0] + "-0123456789"  # hashed other defaults
+    config.write_text(json.dumps(record))
+    second, lines = sweep(tmp_path, "b")
+    assert second.ok and TRAININGS == [(1, 3), (2, 3), (1, 3)]  # seed 1 computed again
+    assert sum("adopted" in line for line in lines) == 1  # seed 2 adopted

@@ -15,6 +15,10 @@ root (``OUT/*/<run>``) and adopts it:
   to compute. Resuming is exact (the trainer's checkpoints are), so the result is the one a
   run from scratch would give.
 
+Only a source whose run id still matches its record under today's body defaults is adopted: the
+id hashes the defaults a body's domain adds (a torque limit, a gain range), so a run computed
+before such a default changed is never taken for a new one.
+
 The adopted run's ``events.jsonl`` starts with the source's events and records an
 ``adopted`` event (``from``: the source directory, ``kind``: ``run`` or ``training``), so its
 origin stays visible; ``config.json`` is the adopting sweep's own record. Runs that exist in
@@ -31,7 +35,7 @@ from pathlib import Path
 from myomorph.rundir import store
 
 from .learners import LearnerError, get_learner
-from .spec import canonical_json
+from .spec import body_defaults, canonical_json, run_id
 
 #: Files of a run directory that are the run's own bookkeeping, never copied.
 _BOOKKEEPING = (store.CONFIG, store.EVENTS, store.LOCK, store.ERROR)
@@ -77,9 +81,20 @@ def training_key(learner: str, seed: int, config: dict) -> tuple | None:
     return (_where(trainer), int(seed), canonical_json({k: v for k, v in config.items() if k not in drop}))
 
 
+def is_current(record: dict) -> bool:
+    """Whether a stored run's id is the one its learner, config and seed get today, with the
+    body's defaults of today (the hash after the id's last ``-``)."""
+    try:
+        today = run_id(record["learner"], record["config"], record["seed"], body=body_defaults(record["config"]))
+    except (KeyError, TypeError, ValueError):
+        return False
+    return today.rsplit("-", 1)[-1] == str(record.get("run_id", "")).rsplit("-", 1)[-1]
+
+
 def finished_runs(root: Path, exclude: Path | None = None) -> list[Source]:
     """The finished runs in the sweeps under ``root`` (``root/<sweep>/<run>/``), except those
-    of the sweep directory ``exclude``. Unreadable or corrupt records are passed over."""
+    of the sweep directory ``exclude``. Unreadable or corrupt records, and runs whose id no
+    longer matches their record (:func:`is_current`), are passed over."""
     out = []
     for config_path in sorted(Path(root).glob(f"*/*/{store.CONFIG}")):
         run_dir = config_path.parent
@@ -92,6 +107,8 @@ def finished_runs(root: Path, exclude: Path | None = None) -> list[Source]:
         except (store.CorruptFile, OSError):
             continue
         if not isinstance(record, dict) or not {"learner", "seed", "config"} <= record.keys():
+            continue
+        if not is_current(record):
             continue
         key = run_key(record["learner"], record["seed"], record["config"])
         if key is not None:
