@@ -17,7 +17,9 @@ root (``OUT/*/<run>``) and adopts it:
 
 Only a source whose run id still matches its record under today's body defaults is adopted: the
 id hashes the defaults a body's domain adds (a torque limit, a gain range), so a run computed
-before such a default changed is never taken for a new one.
+before such a default changed is never taken for a new one. As with a sweep's own finished runs
+(which the runner skips), a code change that changes numbers without changing a config or a
+default is not detected: each run's ``versions.json`` records the code it ran (git commit).
 
 The adopted run's ``events.jsonl`` starts with the source's events and records an
 ``adopted`` event (``from``: the source directory, ``kind``: ``run`` or ``training``), so its
