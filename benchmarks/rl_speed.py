@@ -86,6 +86,13 @@ Measured (issue 13, 2-core Xeon with AVX-512 shared with other studies, load abo
   geometry (obs 26, act 4, batch 256, the released-code schedule), two runs, 0.90 and 0.98
   of main's time, fraction 0.56 -> 0.62 and 0.51 -> 0.52.
 
+On the quiet machine (the next session, background studies paused; ``--steps 1000 --repeats
+2``): MPO 130.8, tonic 87.5, SAC 131.2 (default schedule) and 136.8 (MPO's) env steps/s, so
+1.50x tonic, 1.00x and 0.96x SAC; the update 7.35 ms, fraction 0.57 (per repeat 0.58, 0.56).
+Interleaved (``--update-only``): 0.49-0.50 on Pendulum at batch 100, 0.52 on the arm at batch
+100 and 0.58 (slices 0.50-0.69) on the arm at batch 256, the medium studies' released schedule
+(``--env myomorph/ArmReachPrecise-muscle-v0 --batch-size 256``).
+
 Not reached: the update at >= 60 % of the matmul rate (only single arm-geometry runs touch it).
 ``torch.profiler`` over 40 updates at batch 100, self CPU per update: before 12.3 ms, of which
 ``addmm`` 6.0, ``mm`` 1.6, ``copy_`` 0.8, ``Optimizer.step``'s Python 0.7 (+ 0.15 in the fused
