@@ -94,6 +94,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+_NO_REUSE_HELP = (
+    "do not adopt finished runs of other sweeps in DIR that are the same computation (or the same "
+    "training) as a run not started yet: compute every run here"
+)
+
+
 def add_cli(subparsers) -> None:
     """Add the ``run``, ``report`` and ``reproduce`` commands to an argparse subparsers object."""
     run = subparsers.add_parser(
@@ -123,11 +129,7 @@ def add_cli(subparsers) -> None:
     run.add_argument(
         "--skip-failed", action="store_true", help="leave previously failed runs failed instead of retrying them"
     )
-    run.add_argument(
-        "--no-reuse",
-        action="store_true",
-        help="do not adopt finished runs of other sweeps in DIR that are the same computation (or the same training) as a run not started yet: compute every run here",
-    )
+    run.add_argument("--no-reuse", action="store_true", help=_NO_REUSE_HELP)
     run.add_argument(
         "--restart-run",
         action="append",
@@ -162,11 +164,7 @@ def add_cli(subparsers) -> None:
     rp.add_argument(
         "--report-only", action="store_true", help="compute nothing: report the sweeps in DIR and evaluate the claims"
     )
-    rp.add_argument(
-        "--no-reuse",
-        action="store_true",
-        help="do not adopt finished runs of other sweeps in DIR that are the same computation (or the same training) as a run not started yet: compute every run here",
-    )
+    rp.add_argument("--no-reuse", action="store_true", help=_NO_REUSE_HELP)
     rp.add_argument(
         "--publish",
         default=None,

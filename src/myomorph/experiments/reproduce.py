@@ -28,9 +28,7 @@ from myomorph.studies import hopping_fmax
 from myomorph.report.load import load_sweep
 
 from .claims import CLAIMS, Claim, claims_table, evaluate
-from myomorph.rundir import store
-
-from .runner import run_spec, sweep_statuses
+from .runner import SweepResult, run_spec, sweep_statuses
 from .spec import available_specs, check_budget, load_spec
 
 #: Shipped specs that are not studies of the paper.
@@ -160,9 +158,9 @@ def reproduce(
     generated = {follow.sweep.format(sweep=sweeps[follow.spec].name) for follow in FOLLOW_UPS if follow.spec in sweeps}
     sweeps.update({g: out / g for g in sorted(generated)})
     for name, sweep_dir in sweeps.items():
-        if name not in status and name not in generated and (sweep_dir / "sweep.json").exists():
-            status[name] = run_counts(load_spec(name), budget, sweep_dir)  # e.g. with --report-only
         if (sweep_dir / "sweep.json").exists():
+            if name not in status and name not in generated:  # e.g. with --report-only
+                status[name] = run_counts(load_spec(name), budget, sweep_dir)
             try:
                 pages[name] = report(sweep_dir)
                 mpc = name not in generated and load_spec(name).learner == "mpc"
@@ -196,9 +194,8 @@ def reproduce(
 def run_counts(spec, budget: str, sweep_dir: Path) -> str:
     """How far a spec's sweep is, read from its run directories now: e.g. ``8 runs: 4 done,
     2 running, 2 pending`` (a sweep another process is computing shows its runs as running)."""
-    statuses = [st.status for st in sweep_statuses(spec.expand(budget=budget), sweep_dir)]
-    counts = ", ".join(f"{statuses.count(s)} {s}" for s in store.STATUSES if s in statuses)
-    return f"{len(statuses)} runs: {counts}"
+    statuses = sweep_statuses(spec.expand(budget=budget), sweep_dir)
+    return SweepResult(spec.name, sweep_dir, budget == "quick", statuses).count_text
 
 
 def _page(

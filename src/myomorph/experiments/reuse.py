@@ -98,9 +98,10 @@ def finished_runs(root: Path, exclude: Path | None = None) -> list[Source]:
     of the sweep directory ``exclude``. Unreadable or corrupt records, and runs whose id no
     longer matches their record (:func:`is_current`), are passed over."""
     out = []
+    excluded = Path(exclude).resolve() if exclude is not None else None
     for config_path in sorted(Path(root).glob(f"*/*/{store.CONFIG}")):
         run_dir = config_path.parent
-        if exclude is not None and run_dir.parent.resolve() == Path(exclude).resolve():
+        if run_dir.parent.resolve() == excluded:
             continue
         if not store.has_result(run_dir):
             continue
@@ -131,6 +132,12 @@ def find_source(record: dict, sources: list[Source]) -> tuple[Source, str] | Non
     return None
 
 
+def _event_log(run_dir: Path) -> bytes:
+    """A run directory's ``events.jsonl`` as it is (empty if it has none)."""
+    path = Path(run_dir) / store.EVENTS
+    return path.read_bytes() if path.exists() else b""
+
+
 def adoptable(run_dir: Path) -> bool:
     """Whether ``run_dir`` is new, or holds only the record of an attempt that did no work."""
     run_dir = Path(run_dir)
@@ -148,7 +155,7 @@ def adopt(record: dict, run_dir: Path, source: Source, kind: str) -> None:
     run_dir = Path(run_dir)
     if not adoptable(run_dir):
         raise FileExistsError(f"{run_dir} holds work of its own: a run is adopted only into a new directory")
-    own_events = (run_dir / store.EVENTS).read_bytes() if (run_dir / store.EVENTS).exists() else b""
+    own_events = _event_log(run_dir)
     staging = run_dir.with_name(f".{run_dir.name}.adopting")
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
@@ -164,8 +171,7 @@ def adopt(record: dict, run_dir: Path, source: Source, kind: str) -> None:
         else:
             shutil.copy2(src, staging / name)
     store.atomic_write_json(staging / store.CONFIG, store.to_jsonable(record))
-    events = (source.dir / store.EVENTS).read_bytes() if (source.dir / store.EVENTS).exists() else b""
-    store.atomic_write_bytes(staging / store.EVENTS, events + own_events)
+    store.atomic_write_bytes(staging / store.EVENTS, _event_log(source.dir) + own_events)
     store.append_event(staging, "adopted", kind=kind, **{"from": str(source.dir)})
     if run_dir.exists():  # only the record of an attempt that did no work (adoptable)
         shutil.rmtree(run_dir)

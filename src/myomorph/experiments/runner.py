@@ -62,13 +62,18 @@ class SweepResult:
         return out
 
     @property
+    def count_text(self) -> str:
+        """``N runs: a done, b pending``: the statuses that occur, in ``store.STATUSES`` order."""
+        counts = ", ".join(f"{n} {s}" for s, n in self.counts.items() if n)
+        return f"{len(self.runs)} runs: {counts}"
+
+    @property
     def ok(self) -> bool:
         """Every run of the spec is finished."""
         return all(r.status == "done" for r in self.runs)
 
     def __str__(self) -> str:
-        counts = ", ".join(f"{n} {s}" for s, n in self.counts.items() if n)
-        return f"sweep {self.name} ({self.dir}): {len(self.runs)} runs: {counts}"
+        return f"sweep {self.name} ({self.dir}): {self.count_text}"
 
 
 def _describe(exc: BaseException) -> str:

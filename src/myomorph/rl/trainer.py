@@ -226,7 +226,7 @@ def _train(
             checkpoint,
             schedule.checkpoint_every,
             verbose,
-            progress and not verbose,
+            progress,
         )
     finally:
         envs.close()
