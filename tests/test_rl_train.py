@@ -235,6 +235,34 @@ def test_train_extends_a_finished_run_when_steps_grow(tmp_path):
     assert json.loads((tmp_path / "result.prev.json").read_text()) == first
 
 
+def test_a_finished_run_without_its_replay_still_reports_and_is_evaluated_but_not_extended(tmp_path):
+    from myomorph.rl.trainer import drop_replay
+
+    first = _train(tmp_path, 100)
+    policy = load_policy(tmp_path)
+    obs = np.zeros(3)
+    before = policy(obs)
+    size = (tmp_path / "checkpoint.pkl").stat().st_size
+    saved = drop_replay(tmp_path)
+    assert saved > 0 and (tmp_path / "checkpoint.pkl").stat().st_size == size - saved
+    assert "replay" not in read_checkpoint(tmp_path / "checkpoint.pkl")["state"]["agent"]
+    assert drop_replay(tmp_path) == 0  # already slim
+    assert _train(tmp_path, 100) == first  # resumes the finished training: the same report
+    np.testing.assert_array_equal(load_policy(tmp_path)(obs), before)
+    with pytest.raises(ValueError, match="without the replay buffer"):
+        _train(tmp_path, 200)
+    assert _train(tmp_path, 100) == first  # the refusal left the run finished
+
+
+def test_drop_replay_refuses_an_unfinished_run(tmp_path):
+    from myomorph.rl.trainer import drop_replay
+
+    _train(tmp_path, 100)
+    (tmp_path / "result.json").unlink()
+    with pytest.raises(ValueError, match="not finished"):
+        drop_replay(tmp_path)
+
+
 def test_myomorph_train_makes_a_run_directory_report_and_play_read(tmp_path):
     import subprocess
     import sys

@@ -25,6 +25,7 @@ logs (apart from the timing columns) and identical weights, provided N/2 is a mu
 from __future__ import annotations
 
 import functools
+import pickle
 import shutil
 import time
 from pathlib import Path
@@ -40,6 +41,7 @@ from myomorph.rl.envs import ActionRescaler, EnvSpec, flatten_packet, make_env, 
 from myomorph.rl.logger import COLUMNS, progress_line, tensorboard_writer
 from myomorph.rl.policy_file import POLICY, save_policy_file
 from myomorph.rundir import RunContext, run_in_dir, seed_sequence, store
+from myomorph.rundir.context import read_checkpoint
 
 MAX_TEST_EPISODE_STEPS = 100_000
 
@@ -175,6 +177,7 @@ def train(
     def learner(_: dict, ctx: RunContext) -> dict:
         return _train(env, config, schedule, ctx.seed, env_kwargs, ctx, resume, verbose, vector_context)
 
+    _refuse_to_extend_without_replay(out_dir, schedule.steps)
     created = not out_dir.exists()
     try:
         return run_in_dir(out_dir, record, learner, extendable=("steps",), restart=not resume)["result"]
@@ -271,6 +274,12 @@ def _run(
     if checkpoint is not None:
         if checkpoint["env_state_mode"] != mode:
             raise ValueError(f"checkpoint used env_state={checkpoint['env_state_mode']!r}")
+        if "replay" not in checkpoint["agent"] and checkpoint["agent"]["steps"] < total_steps:
+            raise ValueError(
+                f"{run.run_dir}: its checkpoint was archived without the replay buffer "
+                f"(drop_replay), so it cannot be trained on to {total_steps} steps "
+                f"(it holds {checkpoint['agent']['steps']}); train a new run instead"
+            )
         agent.load_state_dict(checkpoint["agent"])
         counters = dict(checkpoint["counters"])
         obs, ep_return, ep_length = (checkpoint["obs"], checkpoint["ep_return"], checkpoint["ep_length"])
@@ -384,3 +393,41 @@ def _run(
         wall_time=last.get("time", counters["wall_time"]),
         env_state=mode,
     )
+
+
+def _refuse_to_extend_without_replay(run_dir: Path, steps: int) -> None:
+    """Before a finished run is extended (its result set aside): one archived without its
+    replay cannot continue, so say so while the run is still finished."""
+    if not (store.has_result(run_dir) and (run_dir / store.CHECKPOINT).exists()):
+        return
+    agent = read_checkpoint(run_dir / store.CHECKPOINT)["state"]["agent"]
+    if "replay" not in agent and agent["steps"] < steps:
+        raise ValueError(
+            f"{run_dir}: its checkpoint was archived without the replay buffer (drop_replay), so it "
+            f"cannot be trained on to {steps} steps (it holds {agent['steps']}); train a new run instead"
+        )
+
+
+def drop_replay(run_dir: str | Path) -> int:
+    """Rewrites a finished run's checkpoint without its replay buffer; returns the bytes saved.
+
+    A finished training resumes from its checkpoint only to report (and to be evaluated, as
+    the runner's adoption of a training does), which needs the agent but not the replay, most
+    of the file (about 180 MB for an arm run at 1e6 rows). The slim file is small enough to
+    archive with a results ledger under version control. The price: the run can no longer be
+    extended to more steps; ``train`` refuses that with an error naming this function.
+    Raises ``ValueError`` for a run that is not finished or not an MPO training.
+    """
+    run_dir = Path(run_dir)
+    if not store.has_result(run_dir):
+        raise ValueError(f"{run_dir}: not finished (no {store.RESULT}); only a finished run's replay can go")
+    path = run_dir / store.CHECKPOINT
+    before = path.stat().st_size
+    payload = read_checkpoint(path)
+    agent = payload["state"].get("agent") if isinstance(payload["state"], dict) else None
+    if not isinstance(agent, dict) or "steps" not in agent:
+        raise ValueError(f"{path}: not an MPO training checkpoint")
+    if agent.pop("replay", None) is None:
+        return 0
+    store.atomic_write_bytes(path, pickle.dumps(payload, pickle.HIGHEST_PROTOCOL))
+    return before - path.stat().st_size
