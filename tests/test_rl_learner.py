@@ -7,6 +7,7 @@ import pytest
 
 from myomorph.experiments import parse_spec, run_spec
 from myomorph.rl import robustness
+from myomorph.rundir.context import read_checkpoint
 from myomorph.experiments.adapters.mpo import MPO_DEFAULTS, training_config
 
 SPEC = """
@@ -38,6 +39,8 @@ def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path, capsys):
     assert (run_dir / "metrics.csv").read_text().startswith("step,")
     assert len((run_dir / "metrics.csv").read_text().splitlines()) == 3  # header + 2 epochs
     assert not (run_dir / "mpo").exists() and (run_dir / "checkpoint.pkl").exists()
+    # a sweep's run never trains on (its steps are in its id): the final checkpoint has no replay
+    assert "replay" not in read_checkpoint(run_dir / "checkpoint.pkl")["state"]["agent"]
     rollouts = robustness.load(run_dir / "robustness.npz")
     assert [r.name for r in rollouts] == ["none", "dynamic 1.5 kg", "chaotic 1.0 kg"]
     np.testing.assert_array_equal(rollouts[0].goals, robustness.fixed_goals(2))

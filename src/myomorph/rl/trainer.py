@@ -7,7 +7,9 @@ one ``metrics.csv`` row per epoch, ``checkpoint.pkl`` (a pickle, for resuming), 
 Exact resume. A checkpoint is written at the end of an epoch (after its test episodes and
 its log row). It holds the agent (networks, targets, optimisers, dual variables,
 normalisers, replay, torch and numpy generator states), the loop counters, the running
-episode statistics, the current observations, and the environments' state:
+episode statistics, the current observations, and the environments' state. The last one of
+a runner's run holds no replay: that run never trains on (its step count is part of its id),
+and the replay is most of the file (``drop_replay`` slims older runs the same way):
 
 * ``env_state="pickle"`` (chosen by ``auto`` when the envs pickle): each worker pickles its
   envs (physics, RNGs, time-limit counters), so episodes run across epoch boundaries and a
@@ -161,8 +163,20 @@ def train(
             raise ValueError("train: give out_dir or run, not both")
         seed_ = run.seed if run else int(seed)
         # a runner's run (``run``) shows the runner's progress line when not verbose
+        # a runner's run never grows (its steps are part of its id): its final checkpoint
+        # needs no replay (drop_replay), which saves most of the file
         return _train(
-            env, config, schedule, seed_, env_kwargs, run, resume, verbose, vector_context, progress=run is not None
+            env,
+            config,
+            schedule,
+            seed_,
+            env_kwargs,
+            run,
+            resume,
+            verbose,
+            vector_context,
+            progress=run is not None,
+            final_replay=False,
         )
     out_dir = Path(out_dir)
     record = dict(
@@ -198,6 +212,7 @@ def _train(
     verbose: bool,
     vector_context: str | None,
     progress: bool = False,
+    final_replay: bool = True,
 ) -> dict[str, Any]:
     if config.torch_threads > 0:
         torch.set_num_threads(config.torch_threads)
@@ -230,6 +245,7 @@ def _train(
             schedule.checkpoint_every,
             verbose,
             progress,
+            final_replay,
         )
     finally:
         envs.close()
@@ -248,6 +264,7 @@ def _run(
     checkpoint_every: int,
     verbose: bool,
     progress: bool,
+    final_replay: bool,
 ) -> dict[str, Any]:
     num_envs = config.num_envs
     obs_dim = int(test_env.observation_space.shape[0])
@@ -372,7 +389,7 @@ def _run(
                     counters=dict(counters),
                     spaces=spaces,
                     last=dict(row),
-                    agent=agent.state_dict(),
+                    agent=agent.state_dict(include_replay=final_replay or not done),
                     obs=np.array(obs),
                     ep_return=ep_return.copy(),
                     ep_length=ep_length.copy(),
