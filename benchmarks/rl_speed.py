@@ -138,14 +138,15 @@ def _parse() -> argparse.Namespace:
     return parser.parse_args()
 
 
-def matmul_rate(rows: int, width: int = 256, seconds: float = 0.5) -> float:
-    """The fp32 rate (FLOP/s) of a plain ``(rows x width) @ (width x width)`` product loop."""
+def matmul_rate(rows: int, width: int = 256, seconds: float = 0.5, dtype: str = "float32") -> float:
+    """The rate (FLOP/s) of a plain ``(rows x width) @ (width x width)`` product loop (fp32 unless
+    ``dtype`` says otherwise)."""
     import torch
 
     gen = torch.Generator().manual_seed(0)
-    a = torch.randn(rows, width, generator=gen)
-    w = torch.randn(width, width, generator=gen)
-    out = torch.empty(rows, width)
+    a = torch.randn(rows, width, generator=gen).to(getattr(torch, dtype))
+    w = torch.randn(width, width, generator=gen).to(a.dtype)
+    out = torch.empty(rows, width, dtype=a.dtype)
     for _ in range(5):
         torch.mm(a, w, out=out)
     n, start = 0, time.perf_counter()
@@ -249,7 +250,7 @@ def update_fraction(obs_dim: int, act_dim: int, config, slices: int = 15, update
     return statistics.median(fractions), statistics.median(seconds), statistics.median(peaks), fractions
 
 
-def _mpo_config(args: argparse.Namespace):
+def _mpo_config(args: argparse.Namespace, precision: str = "float32"):
     from myomorph.rl import MPOConfig
 
     return MPOConfig(
@@ -260,6 +261,7 @@ def _mpo_config(args: argparse.Namespace):
         steps_between_batches=args.every,
         batch_iterations=args.every,
         buffer_size=100_000,
+        target_precision=precision,
     )
 
 
@@ -271,12 +273,12 @@ def _make_env(name: str):
     return gym.make(name)
 
 
-def mpo_rate(args: argparse.Namespace) -> float:
+def mpo_rate(args: argparse.Namespace, precision: str = "float32") -> float:
     """Env steps/s of myomorph's trainer in its second epoch (all steps with updates)."""
     from myomorph.rl import train
     from myomorph.rl.logger import read_log
 
-    config = _mpo_config(args)
+    config = _mpo_config(args, precision)
     with tempfile.TemporaryDirectory() as out:
         # Epoch 1 ends at the warm-up (where the first update block runs); epoch 2 is timed.
         train(
@@ -402,6 +404,9 @@ def main() -> int:
         f"| {platform.processor() or platform.machine()} | myomorph from {myomorph.__file__}"
     )
     arms = {"MPO (myomorph, 50 steps / 50 batches)": lambda: mpo_rate(args)}
+    bf16 = torch.ops.mkldnn._is_mkldnn_bf16_supported()
+    if bf16:  # the CPU has bf16 matrix units: the target_precision option is worth measuring
+        arms["MPO (myomorph, same schedule, target_precision bfloat16)"] = lambda: mpo_rate(args, "bfloat16")
     if tonic:
         arms["MPO (tonic via depRL, same schedule)"] = lambda: tonic_rate(args)
     arms.update(
@@ -427,6 +432,16 @@ def main() -> int:
         f"slices {min(fractions):.2f}-{max(fractions):.2f})",
         flush=True,
     )
+    if bf16:
+        low = _mpo_config(args, "bfloat16")
+        low_fraction, low_update, _, low_fractions = update_fraction(obs_dim, act_dim, low)
+        print(
+            f"MPO update with target_precision bfloat16, interleaved the same way: {low_update * 1e3:.2f} ms "
+            f"({update / low_update:.2f}x faster) = {flops / low_update / 1e9:.1f} GFLOP/s, {low_fraction:.2f} "
+            f"of the fp32 matmul rate (slices {min(low_fractions):.2f}-{max(low_fractions):.2f}); "
+            f"bf16 matmul loop {matmul_rate(rows, dtype='bfloat16') / 1e9:.1f} GFLOP/s",
+            flush=True,
+        )
     if args.update_only:
         return 0
     peaks, updates = [], []
@@ -447,12 +462,14 @@ def main() -> int:
     print("\nmedian env steps/s (updates included):")
     for name, value in medians.items():
         print(f"  {value:8.1f}  {name}")
-    mpo, *others = list(medians)
-    for other in others:
-        print(
-            f"ratio MPO / {other.split(' (')[0]} [{other.split('(')[1].rstrip(')')}]: "
-            f"{medians[mpo] / medians[other]:.2f}x"
-        )
+    ours = [name for name in medians if "myomorph" in name]
+    for mpo in ours:
+        precision = "bfloat16 target critic" if "bfloat16" in mpo else "float32"
+        for other in (name for name in medians if name not in ours):
+            print(
+                f"ratio MPO ({precision}) / {other.split(' (')[0]} [{other.split('(')[1].rstrip(')')}]: "
+                f"{medians[mpo] / medians[other]:.2f}x"
+            )
     peak, update = statistics.median(peaks), statistics.median(updates)
     print(
         f"MPO update: {flops / 1e9:.3f} GFLOP (matrix products) in {update * 1e3:.2f} ms = "

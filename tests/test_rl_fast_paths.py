@@ -56,6 +56,63 @@ def test_blocked_many_sample_critic_equals_generic_for_any_block(chunk_rows):
     assert torch.equal(fast, critic._forward_generic(obs, actions).detach())
 
 
+@pytest.mark.parametrize("obs_dim,act_dim,sizes,chunk_rows", [(26, 4, (256, 256), 1024), (3, 1, (64, 32, 16), 29)])
+def test_bfloat16_hidden_layers_move_the_values_by_about_one_percent_of_their_spread(
+    obs_dim, act_dim, sizes, chunk_rows
+):
+    """MPOConfig.target_precision = "bfloat16": the tolerance the E-step and the target see."""
+    torch.manual_seed(2)
+    critic = Critic(obs_dim, act_dim, sizes)
+    critic.CHUNK_ROWS = chunk_rows
+    with torch.no_grad():  # a critic with some spread of values over the sampled actions
+        critic.w_act.mul_(4.0)
+    obs = torch.randn(100, obs_dim)
+    actions = torch.randn(20, 100, act_dim)
+    exact = critic._forward_generic(obs, actions).detach()
+    with torch.inference_mode():
+        low = critic(obs, actions, torch.bfloat16)
+        again = critic(obs, actions)  # the float32 buffers are not the bfloat16 ones
+    assert low.dtype == torch.float32 and low.shape == exact.shape
+    assert torch.equal(again, exact)
+    spread = exact.std(0).mean()  # what the E-step's softmax and the critic target compare
+    assert (low - exact).abs().mean() < 0.02 * spread  # measured 0.7-1.3 %
+    assert (low - exact).abs().max() < 0.15 * spread  # measured 4-11 %
+    within = (low - low.mean(0)) - (exact - exact.mean(0))
+    assert within.abs().mean() < 0.02 * spread
+    assert not torch.equal(low, exact)  # it did run in bfloat16
+
+
+def test_bfloat16_needs_the_many_sample_path():
+    critic = Critic(3, 1, (8,))
+    with pytest.raises(ValueError, match="hidden_dtype"):
+        critic(torch.zeros(4, 3), torch.zeros(4, 1), torch.bfloat16)
+    with pytest.raises(ValueError, match="target_precision"):
+        MPOConfig(target_precision="float16")
+    with pytest.raises(ValueError, match="needs activation 'relu'"):
+        MPOConfig(target_precision="bfloat16", activation="tanh")
+
+
+def test_bfloat16_on_a_cpu_without_bf16_units_warns(monkeypatch):
+    import myomorph.rl.agent as agent_module
+
+    monkeypatch.setattr(agent_module, "_cpu_has_bf16_units", lambda: False)
+    with pytest.warns(UserWarning, match="no bf16 matrix units"):
+        MPOAgent(3, 1, MPOConfig(parallel=1, sequential=1, target_precision="bfloat16"))
+
+
+def test_bfloat16_update_follows_the_float32_update_closely():
+    exact = _filled_agent(4, 2)
+    low = _filled_agent(4, 2, target_precision="bfloat16")
+    for _ in range(3):
+        batch = exact.replay.sample(exact.config.batch_size)
+        info_exact = exact._update_batch(batch)
+        info_low = low._update_batch(batch)
+    for key in ("critic_loss", "q", "temperature"):
+        assert torch.isclose(info_low[key], info_exact[key], rtol=0.05, atol=1e-4), key
+    for a, b in zip(low.model.parameters(), exact.model.parameters()):
+        assert torch.allclose(a, b, rtol=0, atol=2e-3)
+
+
 @pytest.mark.parametrize(
     "obs_dim,act_dim,sizes,batch",
     [(3, 1, (256, 256), 100), (26, 4, (256, 256), 256), (5, 2, (8,), 7), (6, 3, (64, 32, 16), 33)],

@@ -254,6 +254,23 @@ def test_a_finished_run_without_its_replay_still_reports_and_is_evaluated_but_no
     assert _train(tmp_path, 100) == first  # the refusal left the run finished
 
 
+def test_a_checkpoint_from_before_a_new_config_field_still_resumes(tmp_path):
+    import pickle
+
+    first = _train(tmp_path, 100)
+    path = tmp_path / "checkpoint.pkl"
+    payload = read_checkpoint(path)
+    del payload["state"]["settings"]["agent"]["target_precision"]  # written before the field existed
+    path.write_bytes(pickle.dumps(payload))
+    (tmp_path / "result.json").unlink()  # so that the run resumes from the checkpoint
+    assert _train(tmp_path, 100) == first
+    payload["state"]["settings"]["agent"]["lr_actor"] = 1.0  # a real difference is still one
+    path.write_bytes(pickle.dumps(payload))
+    (tmp_path / "result.json").unlink()
+    with pytest.raises(ValueError, match="other settings"):
+        _train(tmp_path, 100)
+
+
 def test_drop_replay_refuses_an_unfinished_run(tmp_path):
     from myomorph.rl.trainer import drop_replay
 

@@ -7,6 +7,7 @@ replay sampling (a ``numpy.random.Generator``). The global torch and numpy RNGs 
 
 from __future__ import annotations
 
+import warnings
 from collections import defaultdict
 from typing import Any
 
@@ -18,6 +19,12 @@ from myomorph.rl.networks import ActorCritic
 from myomorph.rl.normalizers import MeanStd, ReturnNormalizer
 from myomorph.rl.replay import NStepReplay
 from myomorph.rl.updaters import ExpectedSarsaUpdater, MPOActorUpdater, MPOUpdater
+
+
+def _cpu_has_bf16_units() -> bool:
+    """Whether oneDNN runs bfloat16 products natively on this CPU (torch has no public query)."""
+    query = getattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", None)
+    return bool(query()) if query is not None else False
 
 
 def _torch_generator(seed_seq: np.random.SeedSequence, device: torch.device) -> torch.Generator:
@@ -72,6 +79,14 @@ class MPOAgent:
             config.discount,
             np.random.Generator(np.random.PCG64(replay_seq)),
         )
+        # None keeps the target critic's sampled evaluations on the exact float32 path
+        self._target_dtype = None if config.target_precision == "float32" else getattr(torch, config.target_precision)
+        if self._target_dtype is not None and self.device.type == "cpu" and not _cpu_has_bf16_units():
+            warnings.warn(
+                f"MPOConfig.target_precision={config.target_precision!r}: this CPU has no bf16 matrix "
+                "units (AMX, AVX-512-BF16), so the update runs slower than with float32",
+                stacklevel=2,
+            )
         self.explore_gen = _torch_generator(explore_seq, self.device)
         self.update_gen = _torch_generator(update_seq, self.device)
         self.steps = 0
@@ -148,16 +163,16 @@ class MPOAgent:
                 both = torch.cat([next_obs, obs])
                 loc, scale = model.target_actor(both)
                 acts = self._sample(loc, scale, cfg.num_samples)
-                values = model.target_critic(both, acts)
+                values = model.target_critic(both, acts, self._target_dtype)
                 next_values, values = values[:, :b], values[:, b:]
                 acts, loc, scale = acts[:, b:], loc[b:], scale[b:]
             else:
                 next_loc, next_scale = model.target_actor(next_obs)
                 next_acts = self._sample(next_loc, next_scale, cfg.critic_num_samples)
-                next_values = model.target_critic(next_obs, next_acts)
+                next_values = model.target_critic(next_obs, next_acts, self._target_dtype)
                 loc, scale = model.target_actor(obs)
                 acts = self._sample(loc, scale, cfg.num_samples)
-                values = model.target_critic(obs, acts)
+                values = model.target_critic(obs, acts, self._target_dtype)
             targets = ExpectedSarsaUpdater.targets(t["rewards"], t["discounts"], next_values)
         targets = targets.clone()  # an inference tensor cannot be saved for backward
         critic_loss, critic_grads = None, None

@@ -16,6 +16,7 @@ from typing import Any
 
 _ACTIVATIONS = ("relu", "tanh", "elu")
 _ENV_STATE_MODES = ("auto", "pickle", "reseed")
+_TARGET_PRECISIONS = ("float32", "bfloat16")
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,16 @@ class MPOConfig:
     """Next actions sampled from the target policy for the Expected-SARSA target."""
     target_coeff: float = 0.005
     """Polyak coefficient tau: target <- (1 - tau) target + tau online, after every batch."""
+    target_precision: str = "float32"
+    """Precision of the target critic's hidden layers where an update evaluates it on the
+    sampled actions (``(num_samples + critic_num_samples) * batch_size`` rows, most of an
+    update's cost): ``float32``, or ``bfloat16`` for the CPU's bf16 matrix units (AMX,
+    AVX-512-BF16; products accumulate in fp32, the value head stays in fp32). bfloat16 rounds
+    the hidden activations to 8 significant bits: the Q values of the sampled actions move
+    by about 1 % of their spread over the samples of a state on average, at most about 10 %
+    (tested), and an update takes about 0.7x the time on such a CPU
+    (``benchmarks/rl_speed.py``). Needs a ReLU torso. The default gives the same numbers as
+    before the option existed."""
 
     # --- optimisation -----------------------------------------------------------------------
     lr_actor: float = 3e-4
@@ -231,6 +242,11 @@ def _validate(cfg: MPOConfig) -> None:
     check(0 <= cfg.discount < 1, "discount must be in [0, 1)")
     check(cfg.buffer_size >= cfg.num_envs, "buffer_size must hold one row of all envs")
     check(cfg.env_state in _ENV_STATE_MODES, f"env_state must be one of {_ENV_STATE_MODES}")
+    check(cfg.target_precision in _TARGET_PRECISIONS, f"target_precision must be one of {_TARGET_PRECISIONS}")
+    check(
+        cfg.target_precision == "float32" or cfg.activation == "relu",
+        f"target_precision={cfg.target_precision!r} needs activation 'relu'",
+    )
     for name in ("initial_log_temperature", "initial_log_alpha_mean", "initial_log_alpha_std", "min_log_dual"):
         check(math.isfinite(getattr(cfg, name)), f"{name} must be finite")
 

@@ -156,18 +156,25 @@ class Critic(nn.Module):
     floats are 1 MB, so a block's two hidden layers fit a 2 MB L2 cache together (512 and
     2048 measured no faster; unblocked is 3-5 % slower at batch 256)."""
 
-    def forward(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, obs: torch.Tensor, actions: torch.Tensor, hidden_dtype: torch.dtype | None = None
+    ) -> torch.Tensor:
         """Returns Q values.
 
         Args:
             obs: normalised observations, shape ``(B, obs_dim)``.
             actions: shape ``(B, act_dim)``, or ``(N, B, act_dim)`` for N actions per state.
+            hidden_dtype: compute the hidden layers in this dtype (``torch.bfloat16``: see
+                ``MPOConfig.target_precision``); only for ``(N, B, act_dim)`` actions without
+                autograd and a ReLU torso. None: the actions' dtype.
 
         Returns:
-            Q values of shape ``(B,)`` or ``(N, B)``.
+            Q values of shape ``(B,)`` or ``(N, B)``, in the actions' dtype.
         """
         if actions.dim() == 3 and self._relu and not torch.is_grad_enabled():
-            return self._forward_many(obs, actions)
+            return self._forward_many(obs, actions, hidden_dtype)
+        if hidden_dtype is not None:
+            raise ValueError("Critic: hidden_dtype needs (N, B, act_dim) actions, no autograd and a ReLU torso")
         return self._forward_generic(obs, actions)
 
     @property
@@ -220,7 +227,9 @@ class Critic(nn.Module):
             out = self.return_normalizer(out)
         return out
 
-    def _forward_many(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+    def _forward_many(
+        self, obs: torch.Tensor, actions: torch.Tensor, hidden_dtype: torch.dtype | None = None
+    ) -> torch.Tensor:
         """``forward`` for ``(N, B, act_dim)`` actions without autograd, bit-identical to it.
 
         The same operations on every row (``mm``, ``add_``, ``addmm``, ``relu_``, the value
@@ -233,30 +242,44 @@ class Critic(nn.Module):
         head runs once over all rows. (The 256-wide products give the same numbers per row
         whatever the block, the 1-wide value head does not: MKL's matrix-vector kernel
         depends on the row count. Tested against ``_forward_generic``.)
+
+        With a ``hidden_dtype`` other than the actions' (bfloat16), the observation block
+        and the weights are rounded to it once per call, the products accumulate in fp32
+        and round their outputs to it, and the value head runs per block in the actions'
+        dtype (no bit-identity to keep there).
         """
         n, b, act_dim = actions.shape
         rows_all = n * b
+        dtype = hidden_dtype or actions.dtype
+        low = dtype != actions.dtype
         k = max(1, min(n, self.CHUNK_ROWS // max(b, 1)))  # samples per block
-        key = (k * b, rows_all, actions.dtype, actions.device, torch.is_inference_mode_enabled())
+        key = (k * b, rows_all, dtype, actions.device, torch.is_inference_mode_enabled())
         bufs = self._buffers_many.get(key)
         if bufs is None:
             widths = [self.w_act.shape[0]] + [layer.out_features for layer in self.torso]
-            rows = [k * b] * (len(widths) - 1) + [rows_all]  # the last hidden layer whole
-            bufs = [torch.empty(r, w, dtype=actions.dtype, device=actions.device) for r, w in zip(rows, widths)]
+            rows = [k * b] * (len(widths) - 1) + [k * b if low else rows_all]  # the last whole for the head
+            bufs = [torch.empty(r, w, dtype=dtype, device=actions.device) for r, w in zip(rows, widths)]
             self._buffers_many = {key: bufs}  # one geometry at a time
-        flat = actions.reshape(rows_all, act_dim)
-        obs_block = F.linear(obs, self.w_obs, self.b_in)
-        w_act_t, last = self.w_act.t(), bufs[-1]
+        flat = actions.reshape(rows_all, act_dim).to(dtype)
+        obs_block = F.linear(obs, self.w_obs, self.b_in).to(dtype)
+        w_act_t, last = self.w_act.t().to(dtype), bufs[-1]
+        torso = [(layer.bias.to(dtype), layer.weight.t().to(dtype)) for layer in self.torso]
+        values = torch.empty(rows_all, dtype=actions.dtype, device=actions.device) if low else None
         for first in range(0, n, k):
             block = slice(first * b, min(first + k, n) * b)
             m = block.stop - block.start
-            outs = [buf[:m] for buf in bufs[:-1]] + [last[block]]
+            outs = [buf[:m] for buf in bufs[:-1]] + [last[:m] if low else last[block]]
             h = torch.mm(flat[block], w_act_t, out=outs[0])
             h.view(-1, b, h.shape[1]).add_(obs_block)  # broadcasts over the block's samples
             h.relu_()
-            for layer, out in zip(self.torso, outs[1:]):
-                h = torch.addmm(layer.bias, h, layer.weight.t(), out=out).relu_()
-        out = F.linear(last, self.value.weight, self.value.bias).view(n, b)
+            for (bias, weight_t), out in zip(torso, outs[1:]):
+                h = torch.addmm(bias, h, weight_t, out=out).relu_()
+            if low:
+                values[block] = F.linear(h.to(actions.dtype), self.value.weight, self.value.bias).squeeze(-1)
+        if low:
+            out = values.view(n, b)
+        else:
+            out = F.linear(last, self.value.weight, self.value.bias).view(n, b)
         if self.return_normalizer is not None:
             out = self.return_normalizer(out)
         return out

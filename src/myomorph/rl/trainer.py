@@ -225,7 +225,7 @@ def _train(
         agent=config.to_dict(),
     )
     checkpoint = run.load_checkpoint() if run is not None and resume else None
-    if checkpoint is not None and checkpoint["settings"] != settings:
+    if checkpoint is not None and _with_current_defaults(checkpoint["settings"]) != settings:
         raise ValueError(
             f"{run.run_dir} holds a run with other settings; use another out_dir "
             f"(stored: {checkpoint['settings']}, now: {settings})"
@@ -250,6 +250,16 @@ def _train(
     finally:
         envs.close()
         test_env.close()
+
+
+def _with_current_defaults(stored: dict) -> dict:
+    """Checkpointed settings with the agent config read back through ``MPOConfig``, so that a
+    field added since (at its default, which keeps the old behaviour) is not a difference."""
+    try:
+        agent = MPOConfig.from_dict(stored["agent"]).to_dict()
+    except (KeyError, TypeError, ValueError):  # a field that no longer exists: a real difference
+        return stored
+    return {**stored, "agent": agent}
 
 
 def _run(
