@@ -93,7 +93,23 @@ Interleaved (``--update-only``): 0.49-0.50 on Pendulum at batch 100, 0.52 on the
 100 and 0.58 (slices 0.50-0.69) on the arm at batch 256, the medium studies' released schedule
 (``--env myomorph/ArmReachPrecise-muscle-v0 --batch-size 256``).
 
-Not reached: the update at >= 60 % of the matmul rate (only single arm-geometry runs touch it).
+With ``MPOConfig.target_precision = "bfloat16"`` (the target critic's sampled evaluations on
+the CPU's AMX units; a Sapphire-Rapids-class Xeon with ``amx_bf16``, next session, background
+studies paused, ``--steps 1000 --repeats 2``), two invocations:
+
+* MPO float32 103.3 / 78.3, bfloat16 155.5 / 100.3, tonic 71.8 / 56.8, SAC 126.6 / 82.2
+  (default schedule) and 133.2 / 89.3 (MPO's) env steps/s: bfloat16 2.17x / 1.77x tonic
+  (per repeat 2.25, 2.12 / 1.91, 1.65), 1.23x / 1.22x and 1.17x / 1.12x SAC; float32 1.44x /
+  1.38x tonic, 0.82-0.95x SAC. The machine's speed moved by 1.6x between repeats (the matmul
+  loop read 76-154 GFLOP/s).
+* the update, interleaved: float32 0.53 / 0.51 of the fp32 matmul rate; bfloat16 1.06x / 1.36x
+  faster, 0.68 / 0.68 of the fp32 rate (the bf16 loop reads 460-770 GFLOP/s, so the update
+  is then bound by its fp32 remainder: the online networks, the E-step, Adam). On the arm at
+  batch 256 (the medium studies' geometry, ``--env myomorph/ArmReachPrecise-muscle-v0
+  --batch-size 256 --update-only``): float32 21.7 ms = 0.63 of the fp32 rate, bfloat16
+  13.5 ms (1.61x faster).
+
+Not reached with float32: the update at >= 60 % of the matmul rate (only arm-geometry runs touch it).
 ``torch.profiler`` over 40 updates at batch 100, self CPU per update: before 12.3 ms, of which
 ``addmm`` 6.0, ``mm`` 1.6, ``copy_`` 0.8, ``Optimizer.step``'s Python 0.7 (+ 0.15 in the fused
 kernels), ReLUs 0.55, ``add_`` 0.5, the autograd nodes about 1 ms; after 8.5 ms (a quieter
