@@ -184,3 +184,17 @@ def test_grid_values_read_as_on_a_figure():
     assert value_text(0.3) == "0.3" and value_text("muscle") == "muscle" and value_text(3) == "3"
     assert value_text({"kp_max": [300.0, 120.0], "kd_max": 50.0}) == "kp_max 300/120 kd_max 50"
     assert setting_text("env_kwargs", {"timestep": 0.005, "frame_skip": 2}) == "env_kwargs=timestep 0.005 frame_skip 2"
+
+
+def test_table_values_in_one_legend_read_by_what_differs():
+    from myomorph.report.labels import distinct_texts
+
+    layout = {"parallel": 1, "sequential": 10, "torch_threads": 1}
+    assert distinct_texts([{**layout, "target_precision": "bfloat16"}, layout]) == [
+        "target_precision bfloat16",
+        "target_precision default",
+    ]
+    ranges = [{"kp_max": 300.0, "kd_max": 50.0}, {"kp_max": [300.0, 120.0], "kd_max": [34.0, 10.0]}]
+    assert distinct_texts(ranges) == ["kp_max 300 kd_max 50", "kp_max 300/120 kd_max 34/10"]
+    assert distinct_texts([layout, dict(layout)]) == ["parallel 1 sequential 10 torch_threads 1"] * 2
+    assert distinct_texts([0.05, 0.3]) == ["0.05", "0.3"]

@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 
@@ -21,3 +22,22 @@ def value_text(value: Any) -> str:
 def setting_text(key: str, value: Any) -> str:
     """One grid setting, ``key=value`` (``value_text``)."""
     return f"{key}={value_text(value)}"
+
+
+def distinct_texts(values: list) -> list[str]:
+    """How each of several grid values reads beside the others (a figure's legend).
+
+    Table values read by the keys in which they differ, so that one setting changed in an
+    ``agent`` table is what the legend shows (``target_precision bfloat16`` against
+    ``target_precision default``, where ``default`` marks a key the table leaves out); other
+    values, and tables that do not differ, read as ``value_text``.
+    """
+    if len(values) > 1 and all(isinstance(v, dict) for v in values):
+        keys = [k for k in dict.fromkeys(k for v in values for k in v) if len({_key_text(v, k) for v in values}) > 1]
+        if keys:
+            return [" ".join(f"{k} {value_text(v[k]) if k in v else 'default'}" for k in keys) for v in values]
+    return [value_text(v) for v in values]
+
+
+def _key_text(table: dict, key: str) -> str:
+    return json.dumps(table[key], sort_keys=True) if key in table else "\0missing"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .labels import setting_text
+from .labels import distinct_texts, setting_text
 from .load import ROW, Cell, RunData, SweepData
 from .stats import iqm, mean_std, stratified_bootstrap_ci
 
@@ -133,7 +133,7 @@ def learning_curves(
     n_done, bands, positive = [], [], []
     for ax, key in zip(axes, panel_keys):
         where = dict(zip(panels, key))
-        for value in line_values:
+        for value, text in zip(line_values, distinct_texts(line_values)):
             match = [
                 c
                 for c in cells
@@ -146,7 +146,7 @@ def learning_curves(
             notes = [f"n={len(curves[1]) if curves else 0}"]
             notes += [f"{len(cell.failed)} failed"] if cell.failed else []
             notes += [f"{len(cell.incomplete)} unfinished"] if cell.incomplete else []
-            name = "all" if lines is None else (value if isinstance(value, str) else setting_text(lines, value))
+            name = "all" if lines is None else (value if isinstance(value, str) else f"{lines}={text}")
             label = f"{name} ({', '.join(notes)})"
             colour = colour_for(value, line_values)
             if curves is None:
