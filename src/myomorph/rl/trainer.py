@@ -162,9 +162,8 @@ def train(
         if out_dir is not None:
             raise ValueError("train: give out_dir or run, not both")
         seed_ = run.seed if run else int(seed)
-        # a runner's run (``run``) shows the runner's progress line when not verbose
-        # a runner's run never grows (its steps are part of its id): its final checkpoint
-        # needs no replay (drop_replay), which saves most of the file
+        # a runner's run (``run``) shows the runner's progress line when not verbose; it never
+        # grows (its steps are part of its id), so its final checkpoint keeps no replay
         return _train(
             env,
             config,
@@ -301,12 +300,7 @@ def _run(
     if checkpoint is not None:
         if checkpoint["env_state_mode"] != mode:
             raise ValueError(f"checkpoint used env_state={checkpoint['env_state_mode']!r}")
-        if "replay" not in checkpoint["agent"] and checkpoint["agent"]["steps"] < total_steps:
-            raise ValueError(
-                f"{run.run_dir}: its checkpoint was archived without the replay buffer "
-                f"(drop_replay), so it cannot be trained on to {total_steps} steps "
-                f"(it holds {checkpoint['agent']['steps']}); train a new run instead"
-            )
+        _refuse_to_train_on_without_replay(run.run_dir, checkpoint["agent"], total_steps)
         agent.load_state_dict(checkpoint["agent"])
         counters = dict(checkpoint["counters"])
         obs, ep_return, ep_length = (checkpoint["obs"], checkpoint["ep_return"], checkpoint["ep_length"])
@@ -425,9 +419,13 @@ def _run(
 def _refuse_to_extend_without_replay(run_dir: Path, steps: int) -> None:
     """Before a finished run is extended (its result set aside): one archived without its
     replay cannot continue, so say so while the run is still finished."""
-    if not (store.has_result(run_dir) and (run_dir / store.CHECKPOINT).exists()):
-        return
-    agent = read_checkpoint(run_dir / store.CHECKPOINT)["state"]["agent"]
+    if store.has_result(run_dir) and (run_dir / store.CHECKPOINT).exists():
+        _refuse_to_train_on_without_replay(
+            run_dir, read_checkpoint(run_dir / store.CHECKPOINT)["state"]["agent"], steps
+        )
+
+
+def _refuse_to_train_on_without_replay(run_dir: Path, agent: dict, steps: int) -> None:
     if "replay" not in agent and agent["steps"] < steps:
         raise ValueError(
             f"{run_dir}: its checkpoint was archived without the replay buffer (drop_replay), so it "
