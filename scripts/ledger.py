@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import subprocess
-import sys
 from pathlib import Path
 
 from myomorph.rl.trainer import drop_replay
@@ -73,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         for start in range(0, len(files), 500):
             subprocess.run(["git", "add", "-f", "--", *map(str, files[start : start + 500])], check=True)
-    print(f"{len(runs)} finished runs, {len(files)} files, {size / 2**20:.1f} MiB", file=sys.stderr)
+    print(f"{len(runs)} finished runs, {len(files)} files, {size / 2**20:.1f} MiB")
     return 0
 
 
