@@ -100,17 +100,26 @@ def test_bfloat16_on_a_cpu_without_bf16_units_warns(monkeypatch):
         MPOAgent(3, 1, MPOConfig(parallel=1, sequential=1, target_precision="bfloat16"))
 
 
-def test_bfloat16_update_follows_the_float32_update_closely():
-    exact = _filled_agent(4, 2)
-    low = _filled_agent(4, 2, target_precision="bfloat16")
+@pytest.mark.parametrize("overrides", [{}, dict(critic_num_samples=5), dict(return_normalizer=True)])
+def test_bfloat16_update_follows_the_float32_update_closely(overrides):
+    exact = _filled_agent(4, 2, **overrides)
+    low = _filled_agent(4, 2, target_precision="bfloat16", **overrides)
+    start = [p.detach().clone() for p in exact.model.parameters()]
     for _ in range(3):
         batch = exact.replay.sample(exact.config.batch_size)
         info_exact = exact._update_batch(batch)
         info_low = low._update_batch(batch)
     for key in ("critic_loss", "q", "temperature"):
         assert torch.isclose(info_low[key], info_exact[key], rtol=0.05, atol=1e-4), key
-    for a, b in zip(low.model.parameters(), exact.model.parameters()):
-        assert torch.allclose(a, b, rtol=0, atol=2e-3)
+
+    def distance(xs, ys):
+        return float(torch.sqrt(sum(((x - y) ** 2).sum() for x, y in zip(xs, ys))))
+
+    # the weights part by a small fraction of how far the updates moved them (measured 0.4-3 %;
+    # Adam's first steps are about lr per weight whatever the gradient, so compare to that)
+    params_low = [p.detach() for p in low.model.parameters()]
+    params_exact = [p.detach() for p in exact.model.parameters()]
+    assert distance(params_low, params_exact) < 0.1 * distance(params_exact, start)
 
 
 @pytest.mark.parametrize(
