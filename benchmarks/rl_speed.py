@@ -420,7 +420,9 @@ def main() -> int:
         f"| {platform.processor() or platform.machine()} | myomorph from {myomorph.__file__}"
     )
     arms = {"MPO (myomorph, 50 steps / 50 batches)": lambda: mpo_rate(args)}
-    bf16 = torch.ops.mkldnn._is_mkldnn_bf16_supported()
+    from myomorph.rl.agent import cpu_has_bf16_units
+
+    bf16 = cpu_has_bf16_units()
     if bf16:  # the CPU has bf16 matrix units: the target_precision option is worth measuring
         arms["MPO (myomorph, same schedule, target_precision bfloat16)"] = lambda: mpo_rate(args, "bfloat16")
     if tonic:

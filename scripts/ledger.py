@@ -24,7 +24,7 @@ import argparse
 import subprocess
 from pathlib import Path
 
-from myomorph.rl.trainer import drop_replay
+from myomorph.rl.trainer import drop_replay, training_agent
 from myomorph.rundir import store
 from myomorph.rundir.context import read_checkpoint
 
@@ -43,18 +43,22 @@ def archived_files(root: Path, slim: bool) -> list[Path]:
                 name = path.name
                 if name == store.LOCK or name.endswith(store.PHASE_CHECKPOINT_SUFFIX):
                     continue
-                if name == store.CHECKPOINT and not _is_training(path):
+                if name == store.CHECKPOINT and not _keeps_checkpoint(run_dir, slim):
                     continue
-                if name == store.CHECKPOINT and slim:
-                    drop_replay(run_dir)
                 files.append(path)
     return files
 
 
-def _is_training(checkpoint: Path) -> bool:
-    """Whether a checkpoint is an MPO training's (the agent, which adoption resumes to evaluate)."""
-    state = read_checkpoint(checkpoint)["state"]
-    return isinstance(state, dict) and isinstance(state.get("agent"), dict) and "steps" in state["agent"]
+def _keeps_checkpoint(run_dir: Path, slim: bool) -> bool:
+    """Whether a finished run's checkpoint is an MPO training's (the agent, which adoption
+    resumes to evaluate); slimmed here if ``slim`` (one read of the file either way)."""
+    if not slim:
+        return training_agent(read_checkpoint(run_dir / store.CHECKPOINT)["state"]) is not None
+    try:
+        drop_replay(run_dir)
+    except ValueError:  # another learner's checkpoint (the run is finished: archived_files checked)
+        return False
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -95,7 +95,7 @@ def test_bfloat16_needs_the_many_sample_path():
 def test_bfloat16_on_a_cpu_without_bf16_units_warns(monkeypatch):
     import myomorph.rl.agent as agent_module
 
-    monkeypatch.setattr(agent_module, "_cpu_has_bf16_units", lambda: False)
+    monkeypatch.setattr(agent_module, "cpu_has_bf16_units", lambda: False)
     with pytest.warns(UserWarning, match="no bf16 matrix units"):
         MPOAgent(3, 1, MPOConfig(parallel=1, sequential=1, target_precision="bfloat16"))
 

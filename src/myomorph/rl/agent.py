@@ -21,7 +21,7 @@ from myomorph.rl.replay import NStepReplay
 from myomorph.rl.updaters import ExpectedSarsaUpdater, MPOActorUpdater, MPOUpdater
 
 
-def _cpu_has_bf16_units() -> bool:
+def cpu_has_bf16_units() -> bool:
     """Whether oneDNN runs bfloat16 products natively on this CPU (torch has no public query)."""
     query = getattr(torch.ops.mkldnn, "_is_mkldnn_bf16_supported", None)
     return bool(query()) if query is not None else False
@@ -81,7 +81,7 @@ class MPOAgent:
         )
         # None keeps the target critic's sampled evaluations on the exact float32 path
         self._target_dtype = None if config.target_precision == "float32" else getattr(torch, config.target_precision)
-        if self._target_dtype is not None and self.device.type == "cpu" and not _cpu_has_bf16_units():
+        if self._target_dtype is not None and self.device.type == "cpu" and not cpu_has_bf16_units():
             warnings.warn(
                 f"MPOConfig.target_precision={config.target_precision!r}: this CPU has no bf16 matrix "
                 "units (AMX, AVX-512-BF16), so the update runs slower than with float32",

@@ -419,10 +419,11 @@ def _run(
 def _refuse_to_extend_without_replay(run_dir: Path, steps: int) -> None:
     """Before a finished run is extended (its result set aside): one archived without its
     replay cannot continue, so say so while the run is still finished."""
-    if store.has_result(run_dir) and (run_dir / store.CHECKPOINT).exists():
-        _refuse_to_train_on_without_replay(
-            run_dir, read_checkpoint(run_dir / store.CHECKPOINT)["state"]["agent"], steps
-        )
+    if not (store.has_result(run_dir) and (run_dir / store.CHECKPOINT).exists()):
+        return
+    if store.read_json(run_dir / store.RESULT).get("steps", 0) >= steps:
+        return  # not an extension: the finished run is reported, its checkpoint is not read
+    _refuse_to_train_on_without_replay(run_dir, read_checkpoint(run_dir / store.CHECKPOINT)["state"]["agent"], steps)
 
 
 def _refuse_to_train_on_without_replay(run_dir: Path, agent: dict, steps: int) -> None:
@@ -431,6 +432,13 @@ def _refuse_to_train_on_without_replay(run_dir: Path, agent: dict, steps: int) -
             f"{run_dir}: its checkpoint was archived without the replay buffer (drop_replay), so it "
             f"cannot be trained on to {steps} steps (it holds {agent['steps']}); train a new run instead"
         )
+
+
+def training_agent(state: Any) -> dict | None:
+    """The agent state of an MPO training checkpoint's ``state`` (``read_checkpoint(...)["state"]``),
+    or None for another learner's checkpoint."""
+    agent = state.get("agent") if isinstance(state, dict) else None
+    return agent if isinstance(agent, dict) and "steps" in agent else None
 
 
 def drop_replay(run_dir: str | Path) -> int:
@@ -449,8 +457,8 @@ def drop_replay(run_dir: str | Path) -> int:
     path = run_dir / store.CHECKPOINT
     before = path.stat().st_size
     payload = read_checkpoint(path)
-    agent = payload["state"].get("agent") if isinstance(payload["state"], dict) else None
-    if not isinstance(agent, dict) or "steps" not in agent:
+    agent = training_agent(payload["state"])
+    if agent is None:
         raise ValueError(f"{path}: not an MPO training checkpoint")
     if agent.pop("replay", None) is None:
         return 0
