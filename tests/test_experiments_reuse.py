@@ -191,3 +191,58 @@ def test_a_run_computed_under_other_body_defaults_is_not_adopted(tmp_path, test_
     second, lines = sweep(tmp_path, "b")
     assert second.ok and TRAININGS == [(1, 3), (2, 3), (1, 3)]  # seed 1 computed again
     assert sum("adopted" in line for line in lines) == 1  # seed 2 adopted
+
+
+def _unfinished_copy(tmp_path, status):
+    """Sweep "a" finished; sweep "b" computed on its own, then its seed-1 run made unfinished
+    again (``partial``: no result; ``failed``: and an error.json)."""
+    first, _ = sweep(tmp_path, "a")
+    sweep(tmp_path, "b", reuse=False)
+    run_dir = tmp_path / "out" / "b" / first.runs[0].run_id
+    (run_dir / "result.json").unlink()
+    if status == "failed":
+        (run_dir / "error.json").write_text(json.dumps({"type": "RuntimeError", "message": "boom"}))
+    return first.runs[0].dir, run_dir
+
+
+@pytest.mark.parametrize("status", ["partial", "failed"])
+def test_an_unfinished_run_adopts_the_finished_computation_instead_of_resuming(tmp_path, test_learner, status):
+    source, run_dir = _unfinished_copy(tmp_path, status)
+    own = [e["event"] for e in read_events(run_dir)]
+    result, lines = sweep(tmp_path, "b")
+    assert result.ok
+    assert json.loads((run_dir / "result.json").read_text()) == json.loads((source / "result.json").read_text())
+    assert not (run_dir / "error.json").exists()
+    events = read_events(run_dir)
+    assert [e["event"] for e in events][-len(own) - 1 : -1] == own  # its own history is kept
+    assert events[-1]["event"] == "adopted" and events[-1]["replaced"] == status
+    assert events[-1]["from"] == str(source)
+    assert sum(f"instead of resuming its {status} attempt" in line for line in lines) == 1
+
+
+def test_a_failed_run_left_failed_is_not_replaced(tmp_path, test_learner):
+    _, run_dir = _unfinished_copy(tmp_path, "failed")
+    result, lines = sweep(tmp_path, "b", retry_failed=False)
+    assert not any("adopted" in line for line in lines)
+    assert (run_dir / "error.json").exists() and not (run_dir / "result.json").exists()
+
+
+def test_a_run_computed_by_a_live_process_is_not_replaced(tmp_path, test_learner):
+    from myomorph.rundir import store
+
+    source_dir, run_dir = _unfinished_copy(tmp_path, "partial")
+    (source,) = [s for s in finished_runs(tmp_path / "out") if s.dir == source_dir]
+    record = json.loads((source_dir / "config.json").read_text())
+    lock = store.RunLock(run_dir)
+    assert lock.acquire()
+    try:
+        with pytest.raises(FileExistsError, match="being computed"):
+            adopt(record, run_dir, source, "run", replace="partial")
+        result, lines = sweep(tmp_path, "b")  # reported running, left alone
+        assert not any("adopted" in line for line in lines)
+    finally:
+        lock.release()
+    assert not (run_dir / "result.json").exists()
+    (run_dir / "result.json").write_text("{}")  # finished meanwhile: never replaced
+    with pytest.raises(FileExistsError, match="work of its own|finished meanwhile"):
+        adopt(record, run_dir, source, "run", replace="partial")

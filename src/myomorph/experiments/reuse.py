@@ -23,9 +23,15 @@ default is not detected: each run's ``versions.json`` records the code it ran (g
 
 The adopted run's ``events.jsonl`` starts with the source's events and records an
 ``adopted`` event (``from``: the source directory, ``kind``: ``run`` or ``training``), so its
-origin stays visible; ``config.json`` is the adopting sweep's own record. Runs that exist in
-the sweep already (partial, failed, done) are never replaced. ``myomorph run --no-reuse`` and
-``myomorph reproduce --no-reuse`` compute everything themselves.
+origin stays visible; ``config.json`` is the adopting sweep's own record.
+
+A run of the sweep that was started but not finished (``partial``: interrupted, or ``failed``
+when failed runs are retried) also adopts a finished source: resuming it would compute what the
+source holds already, at the cost of the rest of its training (an RL run: up to an hour). Its
+own events stay in the log, after the source's, and the ``adopted`` event says what it replaced
+(``replaced``: ``partial`` or ``failed``). A run being computed (locked by a live process) and a
+finished run are never replaced. ``myomorph run --no-reuse`` and ``myomorph reproduce
+--no-reuse`` compute everything themselves.
 """
 
 from __future__ import annotations
@@ -144,17 +150,39 @@ def adoptable(run_dir: Path) -> bool:
     return not run_dir.exists() or {p.name for p in run_dir.iterdir()} <= _BEFORE_ANY_WORK
 
 
-def adopt(record: dict, run_dir: Path, source: Source, kind: str) -> None:
-    """Fill ``run_dir`` (:func:`adoptable`) from ``source``: every file for ``kind == "run"``,
-    the learner's ``training_files`` for ``kind == "training"``; then this run's
-    ``config.json``, and the events: the source's, this directory's own, an ``adopted`` one.
+def adopt(record: dict, run_dir: Path, source: Source, kind: str, replace: str | None = None) -> None:
+    """Fill ``run_dir`` from ``source``: every file for ``kind == "run"``, the learner's
+    ``training_files`` for ``kind == "training"``; then this run's ``config.json``, and the
+    events: the source's, this directory's own, an ``adopted`` one.
+
+    ``run_dir`` must be :func:`adoptable`, unless ``replace`` names the unfinished work it holds
+    (``"partial"`` or ``"failed"``, its :func:`~myomorph.rundir.store.run_status`): that work is
+    then discarded, under the run's lock (a run a live process computes is refused) and never
+    when the run has finished meanwhile.
 
     The files are gathered in a sibling directory that then replaces ``run_dir`` in one rename,
     so an adoption that is killed half-way leaves the run as it was (and a stray
     ``.<run>.adopting`` directory, which the next adoption clears)."""
     run_dir = Path(run_dir)
-    if not adoptable(run_dir):
+    if replace is None and not adoptable(run_dir):
         raise FileExistsError(f"{run_dir} holds work of its own: a run is adopted only into a new directory")
+    if replace not in (None, "partial", "failed"):
+        raise ValueError(f"adopt: replace must be None, 'partial' or 'failed', got {replace!r}")
+    if replace is None:
+        _adopt(record, run_dir, source, kind, None)
+        return
+    lock = store.RunLock(run_dir)
+    if not lock.acquire():
+        raise FileExistsError(f"{run_dir} is being computed by another process: not replaced")
+    try:
+        if store.has_result(run_dir):
+            raise FileExistsError(f"{run_dir} has finished meanwhile: not replaced")
+        _adopt(record, run_dir, source, kind, replace)
+    finally:
+        lock.release()
+
+
+def _adopt(record: dict, run_dir: Path, source: Source, kind: str, replaced: str | None) -> None:
     own_events = _event_log(run_dir)
     staging = run_dir.with_name(f".{run_dir.name}.adopting")
     shutil.rmtree(staging, ignore_errors=True)
@@ -172,7 +200,8 @@ def adopt(record: dict, run_dir: Path, source: Source, kind: str) -> None:
             shutil.copy2(src, staging / name)
     store.atomic_write_json(staging / store.CONFIG, store.to_jsonable(record))
     store.atomic_write_bytes(staging / store.EVENTS, _event_log(source.dir) + own_events)
-    store.append_event(staging, "adopted", kind=kind, **{"from": str(source.dir)})
-    if run_dir.exists():  # only the record of an attempt that did no work (adoptable)
+    extra = {"replaced": replaced} if replaced else {}
+    store.append_event(staging, "adopted", kind=kind, **{"from": str(source.dir)}, **extra)
+    if run_dir.exists():  # the record of an attempt that did no work, or the work `replaced` names
         shutil.rmtree(run_dir)
     staging.rename(run_dir)

@@ -8,9 +8,10 @@
 - a failed run (``error.json``) is retried on the next invocation, resuming from its
   checkpoint if it has one, unless ``retry_failed=False`` (CLI ``--skip-failed``); delete a
   run's directory to recompute it from scratch;
-- a run not started yet adopts a finished run of the same computation (or of the same
-  training) from another sweep of the output root instead of computing it again
-  (:mod:`myomorph.experiments.reuse`), unless ``reuse=False`` (CLI ``--no-reuse``).
+- a run not started yet, or started and not finished, adopts a finished run of the same
+  computation (or of the same training) from another sweep of the output root instead of
+  computing it again (:mod:`myomorph.experiments.reuse`), unless ``reuse=False`` (CLI
+  ``--no-reuse``).
 
 A run's failure is recorded in its ``error.json`` and never stops the sweep. When the process
 computing a run dies (segfault, out of memory), the driver records ``error.json`` for it
@@ -220,26 +221,38 @@ def _adopt_pending(
     root: Path,
     sweep_dir: Path,
     log: Callable[[str], None],
+    retry_failed: bool = True,
 ) -> int:
-    """Adopt finished runs of other sweeps under ``root`` for this sweep's pending runs;
-    returns how many were adopted."""
-    pending = [st for st in statuses if st.status == "pending" and st.run_id not in restart and adoptable(st.dir)]
-    sources = finished_runs(root, exclude=sweep_dir) if pending else []
+    """Adopt finished runs of other sweeps under ``root`` for this sweep's runs not started
+    yet, and for its unfinished ones (``partial``; ``failed`` too when ``retry_failed``: they
+    would be computed again anyway); returns how many were adopted."""
+    unfinished = {"partial", "failed"} if retry_failed else {"partial"}
+
+    def replaces(st: RunStatus) -> str | None:
+        return st.status if st.status in unfinished else None
+
+    todo = [
+        st
+        for st in statuses
+        if st.run_id not in restart and ((st.status == "pending" and adoptable(st.dir)) or st.status in unfinished)
+    ]
+    sources = finished_runs(root, exclude=sweep_dir) if todo else []
     adopted = 0
-    for st in pending:
+    for st in todo:
         record = by_id[st.run_id].record()
         found = find_source(record, sources)
         if found is None:
             continue
         source, kind = found
         try:
-            adopt(record, st.dir, source, kind)
+            adopt(record, st.dir, source, kind, replace=replaces(st))
         except OSError as exc:  # e.g. another runner created the run meanwhile: compute it as usual
             log(f"{st.run_id}: not adopted from {source.dir} ({_describe(exc)}); computing it")
             continue
         adopted += 1
         then = "done" if kind == "run" else "resumes from its finished training"
-        log(f"{st.run_id}: adopted the {kind} of {source.dir.parent.name}/{source.dir.name} ({then})")
+        instead = f", instead of resuming its {st.status} attempt" if replaces(st) else ""
+        log(f"{st.run_id}: adopted the {kind} of {source.dir.parent.name}/{source.dir.name} ({then}{instead})")
     return adopted
 
 
@@ -277,8 +290,8 @@ def run_spec(
         retry_failed: recompute runs that failed before (default); False leaves them failed.
         restart_runs: ids of runs to compute again from the start (their result, checkpoint
             and metrics are discarded first), e.g. one whose checkpoint is corrupt.
-        reuse: let runs not started yet adopt finished runs (or trainings) of other sweeps in
-            ``out`` (:mod:`myomorph.experiments.reuse`).
+        reuse: let runs not started yet, and unfinished ones, adopt finished runs (or
+            trainings) of other sweeps in ``out`` (:mod:`myomorph.experiments.reuse`).
         log: where progress lines go (None: silent).
     """
     if backend not in BACKENDS:
@@ -304,7 +317,7 @@ def run_spec(
         )
     skip = {"done", "running"} | (set() if retry_failed else {"failed"})
     statuses = sweep_statuses(runs, sweep_dir)
-    if reuse and _adopt_pending(statuses, by_id, restart, Path(out), sweep_dir, log):
+    if reuse and _adopt_pending(statuses, by_id, restart, Path(out), sweep_dir, log, retry_failed):
         statuses = sweep_statuses(runs, sweep_dir)
     todo = [st for st in statuses if st.status not in skip or st.run_id in restart]
     found = ", ".join(f"{n} {s}" for s, n in SweepResult("", sweep_dir, quick, statuses).counts.items() if n)
