@@ -87,6 +87,9 @@ def test_progress_line(tmp_path, capsys):
     run.progress(4, 4, unit="gen")
     err = capsys.readouterr().err.splitlines()
     assert err[-1].startswith("[r1] 4/4 (100%)") and "gen/s ETA" in err[-1]
+    once = RunContext(tmp_path, 1, run_id="r3", progress_every=0.0)
+    once.progress(4, 4)  # the first call is the last (a resumed run's one remaining epoch)
+    assert capsys.readouterr().err.strip() == "[r3] 4/4 (100%)"  # no rate it could not measure
     quiet = RunContext(tmp_path, 1, run_id="r2", progress_every=3600)
     quiet.progress(0, 4)
     quiet.progress(1, 4)

@@ -32,7 +32,9 @@ def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path, capsys):
     assert result.ok, result
     run_dir = result.runs[0].dir
     # a sweep's MPO run shows its progress: the runner's line, the last epoch always
-    assert f"[{result.runs[0].run_id}] 400/400 (100%)" in capsys.readouterr().err
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith(f"[{result.runs[0].run_id}]")]
+    # the last epoch with its rate: the trainer starts the line's clock as it starts training
+    assert lines[-1].startswith(f"[{result.runs[0].run_id}] 400/400 (100%) ") and "step/s ETA" in lines[-1]
     res = json.loads((run_dir / "result.json").read_text())
     assert res["steps"] == 400 and np.isfinite(res["test_return_mean"])
     assert set(res["robustness"]) == {"none", "dynamic 1.5 kg", "chaotic 1.0 kg"}

@@ -312,6 +312,8 @@ def _run(
     session_start = time.perf_counter()
     wall_time0 = counters["wall_time"]  # seconds spent in earlier sessions
     session_steps0 = agent.steps
+    if progress and agent.steps < total_steps:
+        run.progress(agent.steps, total_steps, unit="step")  # starts its clock (prints nothing)
     try:
         while agent.steps < total_steps:
             epoch = counters["epoch"]

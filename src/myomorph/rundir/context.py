@@ -301,7 +301,10 @@ class RunContext:
         """Print a progress line (count, rate, ETA) to stderr, at most every few seconds.
 
         The interval is ``MYOMORPH_PROGRESS_SECONDS`` (default 10); the last step always prints.
-        The rate counts only the steps done in this attempt.
+        The rate counts only the steps done in this attempt, from the first call on: a learner
+        that reports rarely (once per epoch) calls it once at its start (which prints nothing)
+        so that the first report has a rate. A line without a measured rate leaves rate and ETA
+        out.
         """
         now = time.monotonic()
         if self._progress_start is None:  # the clock starts at the first call
@@ -311,11 +314,9 @@ class RunContext:
             return
         self._progress_last = now
         t0, d0 = self._progress_start
-        rate = (done - d0) / (now - t0) if now > t0 else float("nan")
-        eta = (total - done) / rate if rate and rate > 0 else float("nan")
         pct = 100.0 * done / total if total else 100.0
-        print(
-            f"[{self.run_id}] {done}/{total} ({pct:.0f}%) {rate:.3g} {unit}/s ETA {format_duration(eta)}",
-            file=sys.stderr,
-            flush=True,
-        )
+        line = f"[{self.run_id}] {done}/{total} ({pct:.0f}%)"
+        if now > t0 and done > d0:
+            rate = (done - d0) / (now - t0)
+            line += f" {rate:.3g} {unit}/s ETA {format_duration((total - done) / rate)}"
+        print(line, file=sys.stderr, flush=True)
