@@ -16,6 +16,7 @@ Exit codes: 0 all runs finished, 1 some failed or unfinished, 2 a bad spec or ar
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -71,6 +72,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import reproduce
 
+    if args.plan:
+        return _cmd_plan(args)
     try:
         page = reproduce(
             Path(args.out),
@@ -91,6 +94,19 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print("interrupted: run the same command again to resume", file=sys.stderr)
         return 130
     print(page)
+    return 0
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from .plan import format_plan, plan
+    from .reproduce import study_specs
+
+    try:
+        plans = plan(Path(args.out), args.budget, args.specs or study_specs())
+    except (SpecError, LearnerError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(format_plan(plans, args.out, args.budget, workers=args.workers or os.cpu_count() or 1))
     return 0
 
 
@@ -163,6 +179,12 @@ def add_cli(subparsers) -> None:
     )
     rp.add_argument(
         "--report-only", action="store_true", help="compute nothing: report the sweeps in DIR and evaluate the claims"
+    )
+    rp.add_argument(
+        "--plan",
+        action="store_true",
+        help="compute nothing: per spec, the runs done, to adopt, running, interrupted, failed and not "
+        "started, and the compute time left, estimated from the finished runs (on --workers cores)",
     )
     rp.add_argument("--no-reuse", action="store_true", help=_NO_REUSE_HELP)
     rp.add_argument(
