@@ -410,6 +410,8 @@ def test_reproduce_publishes_the_page_with_small_copies_of_its_figures(tmp_path)
     # the output root's page still links the sweep's own report and full-size figures
     own = page.read_text()
     assert "toy-quick/report/report.md" in own
+    # each study's line names the code its finished runs were computed with
+    assert re.search(r"\[toy\]\([^)]*\): [^;]*; code: ([0-9a-f]{7}(\+modified)?|unknown) \(\d+\)", own)
     assert own.split("## Claims")[1] != published.split("## Claims")[1]
     # --report-only reads how far each sweep is from its run directories
     runs = sorted((out / "toy-quick").glob("*/result.json"))
@@ -462,3 +464,20 @@ def test_b_groups_from_another_specs_sweep_at_the_same_budget(tmp_path):
     _fake_sweep(tmp_path, "fig4_pd_oc-medium", torque + [({"morphology": "muscle"}, 1, {"best_cost": 1.0})])
     res = evaluate(ranges[2], tmp_path / "pd_gain_ranges-medium", "medium")
     assert [g.n for g in res.groups] == [3, 3] and res.verdict == "reproduced"
+
+
+def test_provenance_counts_the_code_of_the_finished_runs(tmp_path):
+    def run(name, versions, done=True):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "versions.json").write_text(json.dumps(versions))
+        if done:
+            (d / "result.json").write_text("{}")
+
+    run("a", {"myomorph_git": "a" * 40, "myomorph_git_dirty": False})
+    run("b", {"myomorph_git": "a" * 40, "myomorph_git_dirty": False})
+    run("c", {"myomorph_git": "b" * 40, "myomorph_git_dirty": True})
+    run("d", {"python": "3.11"})  # not in a git checkout
+    run("e", {"myomorph_git": "c" * 40}, done=False)  # unfinished: not counted
+    assert reproduce_mod.provenance(tmp_path) == "code: aaaaaaa (2), bbbbbbb+modified (1), unknown (1)"
+    assert reproduce_mod.provenance(tmp_path / "a") == ""

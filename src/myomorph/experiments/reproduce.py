@@ -26,6 +26,7 @@ from myomorph.report import report
 from myomorph.studies import hopping_fmax
 
 from myomorph.report.load import load_sweep
+from myomorph.rundir import store
 
 from .claims import CLAIMS, Claim, claims_table, evaluate
 from .runner import SweepResult, run_spec, sweep_statuses
@@ -172,6 +173,7 @@ def reproduce(
                 log(f"{name}: no report ({exc})")
     results = [evaluate(c, out / load_spec(c.spec).sweep_name(budget=budget), budget) for c in claims]
     figures = {name: sorted(pages[name].parent.glob("*.png")) for name in pages}
+    codes = {name: provenance(sweep_dir) for name, sweep_dir in sweeps.items()}
     missing = sorted(set(names) - set(pages))
     pending = sorted(g for g in generated if g not in pages)
     page = out / f"reproduce-{budget}.md"
@@ -184,11 +186,33 @@ def reproduce(
             pending=pending,
             reports={name: str(p.relative_to(out)) for name, p in pages.items()},
             figures={name: [str(f.relative_to(out)) for f in figs] for name, figs in figures.items()},
+            codes=codes,
         )
     )
     if publish is not None:
-        _publish(Path(publish), budget, results, status, figures, preface, missing=missing, pending=pending)
+        _publish(
+            Path(publish), budget, results, status, figures, preface, missing=missing, pending=pending, codes=codes
+        )
     return page
+
+
+def provenance(sweep_dir: Path) -> str:
+    """The code a sweep's finished runs were computed with, from their ``versions.json``: e.g.
+    ``code: 273074b (34), 77260b0 (2)``, most runs first; runs computed from a modified working
+    tree are counted as such (``77260b0+modified``), runs without a git state as ``unknown``.
+    Empty when no run has finished."""
+    counts: dict[str, int] = {}
+    for result in sorted(Path(sweep_dir).glob(f"*/{store.RESULT}")):
+        try:
+            versions = store.read_json(result.parent / store.VERSIONS, {}) or {}
+        except store.CorruptFile:
+            versions = {}
+        commit = str(versions.get("myomorph_git") or "")
+        label = (commit[:7] + ("+modified" if versions.get("myomorph_git_dirty") else "")) if commit else "unknown"
+        counts[label] = counts.get(label, 0) + 1
+    if not counts:
+        return ""
+    return "code: " + ", ".join(f"{k} ({n})" for k, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
 def run_counts(spec, budget: str, sweep_dir: Path) -> str:
@@ -208,9 +232,12 @@ def _page(
     reports: dict[str, str],
     figures: dict[str, list[str]],
     preface: str = "",
+    codes: dict[str, str] | None = None,
 ) -> str:
     """The claims page: title, how it was made, ``preface``, the claims table (each study linked
-    to ``reports[name]``), then one line per study with links to its ``figures``."""
+    to ``reports[name]``), then one line per study: its status, the code its runs were computed
+    with (``codes[name]``, :func:`provenance`) and links to its ``figures``."""
+    codes = codes or {}
     lines = [
         f"# Reproduction at the `{budget}` budget",
         "",
@@ -230,7 +257,12 @@ def _page(
     for name in sorted(figures):
         figs = ", ".join(f"[{Path(f).name}]({f})" for f in figures[name])
         study = f"[{name}]({reports[name]})" if name in reports else name
-        lines.append(f"- {study}: {status.get(name, 'reported')}" + (f"; figures: {figs}" if figs else ""))
+        code = codes.get(name, "")
+        lines.append(
+            f"- {study}: {status.get(name, 'reported')}"
+            + (f"; {code}" if code else "")
+            + (f"; figures: {figs}" if figs else "")
+        )
     if missing:
         lines += ["", "Not reported (no finished sweep): " + ", ".join(missing)]
     if pending:
@@ -255,6 +287,7 @@ def _publish(
     *,
     missing: list[str],
     pending: list[str],
+    codes: dict[str, str] | None = None,
 ) -> Path:
     """Write ``dest/results.md`` (the claims page) with every study's figures copied, scaled to
     at most :data:`PUBLISHED_WIDTH` pixels wide and to 256 colours, to ``dest/results/<study>_<figure>.png``; the
@@ -282,10 +315,18 @@ def _publish(
     page = dest / "results.md"
     page.write_text(
         _page(
-            budget, results, status, missing=missing, pending=pending, reports=main, figures=published, preface=preface
+            budget,
+            results,
+            status,
+            missing=missing,
+            pending=pending,
+            reports=main,
+            figures=published,
+            preface=preface,
+            codes=codes,
         )
     )
     return page
 
 
-__all__ = ["FOLLOW_UPS", "FollowUp", "NOT_STUDIES", "reproduce", "run_follow_ups", "study_specs"]
+__all__ = ["FOLLOW_UPS", "FollowUp", "NOT_STUDIES", "provenance", "reproduce", "run_follow_ups", "study_specs"]
