@@ -23,7 +23,7 @@ from pathlib import Path
 from myomorph.progress import format_duration
 from myomorph.rundir import store
 
-from .reuse import find_source, finished_runs, run_key, training_key
+from .reuse import find_source, finished_records, finished_runs, run_key, training_key
 from .runner import RunStatus, sweep_statuses
 from .spec import RunSpec, canonical_json, check_budget, load_spec
 
@@ -59,16 +59,7 @@ class _Finished:
 def _finished(root: Path) -> dict[str, list[_Finished]]:
     """Sweep directory name -> its finished runs with their compute times."""
     out: dict[str, list[_Finished]] = {}
-    for config_path in sorted(Path(root).glob(f"*/*/{store.CONFIG}")):
-        run_dir = config_path.parent
-        if not store.has_result(run_dir):
-            continue
-        try:
-            record = store.read_json(config_path)
-        except (store.CorruptFile, OSError):
-            continue
-        if not isinstance(record, dict) or not isinstance(record.get("config"), dict):
-            continue
+    for run_dir, record in finished_records(root):
         seconds = compute_seconds(run_dir)
         if seconds <= 0:
             continue

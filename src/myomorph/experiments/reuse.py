@@ -37,6 +37,7 @@ finished run are never replaced. ``myomorph run --no-reuse`` and ``myomorph repr
 from __future__ import annotations
 
 import shutil
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,25 +100,30 @@ def is_current(record: dict) -> bool:
     return today.rsplit("-", 1)[-1] == str(record.get("run_id", "")).rsplit("-", 1)[-1]
 
 
-def finished_runs(root: Path, exclude: Path | None = None) -> list[Source]:
-    """The finished runs in the sweeps under ``root`` (``root/<sweep>/<run>/``), except those
-    of the sweep directory ``exclude``. Unreadable or corrupt records, and runs whose id no
-    longer matches their record (:func:`is_current`), are passed over."""
-    out = []
-    excluded = Path(exclude).resolve() if exclude is not None else None
+def finished_records(root: Path) -> Iterator[tuple[Path, dict]]:
+    """``(run directory, record)`` of each finished run in the sweeps under ``root``
+    (``root/<sweep>/<run>/``) whose ``config.json`` reads as a record (a dict with ``learner``,
+    ``seed`` and a ``config`` dict); unreadable or corrupt ones are passed over."""
     for config_path in sorted(Path(root).glob(f"*/*/{store.CONFIG}")):
         run_dir = config_path.parent
-        if run_dir.parent.resolve() == excluded:
-            continue
         if not store.has_result(run_dir):
             continue
         try:
             record = store.read_json(config_path)
         except (store.CorruptFile, OSError):
             continue
-        if not isinstance(record, dict) or not {"learner", "seed", "config"} <= record.keys():
-            continue
-        if not is_current(record):
+        if isinstance(record, dict) and {"learner", "seed"} <= record.keys() and isinstance(record.get("config"), dict):
+            yield run_dir, record
+
+
+def finished_runs(root: Path, exclude: Path | None = None) -> list[Source]:
+    """The finished runs in the sweeps under ``root`` (``root/<sweep>/<run>/``), except those
+    of the sweep directory ``exclude``. Unreadable or corrupt records, and runs whose id no
+    longer matches their record (:func:`is_current`), are passed over."""
+    out = []
+    excluded = Path(exclude).resolve() if exclude is not None else None
+    for run_dir, record in finished_records(root):
+        if run_dir.parent.resolve() == excluded or not is_current(record):
             continue
         key = run_key(record["learner"], record["seed"], record["config"])
         if key is not None:
