@@ -481,3 +481,48 @@ def test_provenance_counts_the_code_of_the_finished_runs(tmp_path):
     run("e", {"myomorph_git": "c" * 40}, done=False)  # unfinished: not counted
     assert reproduce_mod.provenance(tmp_path) == "code: aaaaaaa (2), bbbbbbb+modified (1), unknown (1)"
     assert reproduce_mod.provenance(tmp_path / "a") == ""
+
+
+def test_a_claim_reads_a_path_into_the_result_and_subtracts_a_baseline(tmp_path):
+    """Fig. 8's rows read the fixed-goal evaluation (result.json's robustness table), not the
+    training's test return, and the second one the return lost under the load."""
+
+    def result(nominal, loaded, trained=-1500.0):
+        table = {"none": {"return_mean": nominal}, "chaotic 2.14 kg": {"return_mean": loaded}}
+        return {"test_return_mean": trained, "robustness": table}
+
+    runs = []
+    for seed in (1, 2, 3):
+        # torque: higher nominal return and higher return under the load, but it loses more
+        runs.append(({"morphology": "muscle"}, seed, result(-1600.0 - seed, -1650.0 - seed)))
+        runs.append(({"morphology": "torque"}, seed, result(-1500.0 - seed, -1620.0 - 2 * seed)))
+    runs.append(({"morphology": "torque"}, 4, {"test_return_mean": -1.0}))  # no evaluation: no score
+    sweep = _fake_sweep(tmp_path, "fig8", runs)
+    by_name = {c.claim: c for c in CLAIMS if c.spec == "fig8_robustness"}
+    loaded, lost = (dataclasses.replace(c, spec="fig8", rl=False) for c in by_name.values())
+    assert loaded.minus is None and lost.minus == "robustness/none/return_mean"
+    res = evaluate(loaded, sweep, "quick")
+    assert [g.n for g in res.groups] == [3, 3] and res.verdict == "not reproduced"
+    assert res.groups[0].iqm == pytest.approx(-1652.0)
+    res = evaluate(lost, sweep, "quick")
+    assert res.verdict == "reproduced"
+    assert res.groups[0].iqm == pytest.approx(-50.0) and res.groups[1].iqm == pytest.approx(-122.0)
+    assert (
+        "robustness/chaotic 2.14 kg/return_mean - robustness/none/return_mean, higher is better"
+        in (claims_table([res])[-1])
+    )
+    with pytest.raises(ValueError, match="minus"):
+        Claim("x", "fig8", "less", {}, ({},), minus="a/b", score="late_best")
+
+
+def test_the_robustness_claims_name_conditions_their_spec_evaluates():
+    from myomorph.experiments.spec import load_spec
+    from myomorph.rl.robustness import condition_name
+
+    for c in (c for c in CLAIMS if "robustness/" in c.metric + (c.minus or "")):
+        for budget in ("quick", "medium", "paper"):
+            for run in load_spec(c.spec).expand(budget=budget):
+                names = {condition_name(None)} | {condition_name(load) for load in run.config["robustness"]}
+                for path in (c.metric, c.minus):
+                    if path and path.startswith("robustness/"):
+                        assert path.split("/")[1] in names, (c.claim, budget, names)

@@ -30,7 +30,10 @@ numbers only (lower is better unless ``higher_is_better``):
 Each run gives one number, its *score* (``Claim.score``):
 
 * ``final`` (default): ``result.json[metric]`` if it is a number, else the last value of the
-  ``metrics.csv`` column;
+  ``metrics.csv`` column; a ``metric`` with ``/`` is a path into ``result.json``'s nested
+  tables (``"robustness/chaotic 2.14 kg/return_mean"``: the return of the fixed-goal
+  evaluation under that load); with ``minus`` (another such path, or a column) the score is
+  the difference, e.g. the return lost under the load (``minus="robustness/none/return_mean"``);
 * ``late_best``: the best value (max, or min when lower is better) of the ``metrics.csv`` column
   over the rows of the last ``late`` fraction of the run's steps (column ``step``; default the last
   tenth): how high the run got late in training, not only where it stopped;
@@ -91,6 +94,7 @@ class Claim:
     late: float = 0.1
     over: str | None = None
     b_sweep: str | None = None
+    minus: str | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -101,6 +105,8 @@ class Claim:
             raise ValueError(f"claim {self.claim!r}: unknown score {self.score!r} (choose from {SCORES})")
         if self.score == "area" and not self.over:
             raise ValueError(f"claim {self.claim!r}: score 'area' needs 'over' (the result key of the x values)")
+        if self.minus is not None and self.score != "final":
+            raise ValueError(f"claim {self.claim!r}: 'minus' needs score 'final', got {self.score!r}")
         if not 0.0 < self.late <= 1.0:
             raise ValueError(f"claim {self.claim!r}: late must be in (0, 1], got {self.late!r}")
         if self.b_sweep is not None and "{sweep}" not in self.b_sweep and "{suffix}" not in self.b_sweep:
@@ -234,13 +240,29 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         metric="mpc_cost",
         across="load_mass",
     ),
+    # Fig. 8 reads the fixed-goal evaluation after training (result.json's "robustness" table,
+    # 10 goals), not the training's own test episodes; the chaotic load is the released code's
+    # 2.14 kg ball on a 0.6 m cable.
     Claim(
-        "Robustness (RL): under the chaotic load the muscle policy's test return is higher",
+        "Robustness (RL): under the chaotic load (a 2.14 kg ball on a cable, unseen in training) "
+        "the muscle policy's return is higher (10 fixed goals)",
         "fig8_robustness",
         "less",
         M,
         (T,),
-        metric="test_return_mean",
+        metric="robustness/chaotic 2.14 kg/return_mean",
+        higher_is_better=True,
+        rl=True,
+    ),
+    Claim(
+        "Robustness (RL): the muscle policy loses less return than the torque policy under the "
+        "chaotic load (return with the load minus without it, 10 fixed goals)",
+        "fig8_robustness",
+        "less",
+        M,
+        (T,),
+        metric="robustness/chaotic 2.14 kg/return_mean",
+        minus="robustness/none/return_mean",
         higher_is_better=True,
         rl=True,
     ),
@@ -446,11 +468,28 @@ def _label(filt: dict) -> str:
     return ", ".join(value_text(v) for v in filt.values()) or "all"
 
 
+def _final(run, metric: str) -> float | None:
+    """A run's final ``metric``: a ``/`` path into ``result.json`` (None where it leads to no
+    finite number), else :meth:`~myomorph.report.load.Run.final`."""
+    if "/" not in metric:
+        return run.final(metric)
+    value: Any = run.result or {}
+    for key in metric.split("/"):
+        value = value.get(key) if isinstance(value, dict) else None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        return None
+    return float(value)
+
+
 def run_score(run, claim: Claim) -> float | None:
     """One run's number for ``claim`` (its ``score``, module docstring); None when the run has
     none (the metric is missing or not finite)."""
     if claim.score == "final":
-        return run.final(claim.metric)
+        value = _final(run, claim.metric)
+        if claim.minus is None or value is None:
+            return value
+        base = _final(run, claim.minus)
+        return None if base is None else value - base
     if claim.score == "late_best":
         values = run.column(claim.metric)
         if values is None:
@@ -666,6 +705,8 @@ def _metric_text(claim: Claim) -> str:
         return f"best {claim.metric} over the last {claim.late:.0%} of the steps"
     if claim.score == "area":
         return f"mean of {claim.metric} over {claim.over} (area / range)"
+    if claim.minus is not None:
+        return f"{claim.metric} - {claim.minus}"
     return claim.metric
 
 

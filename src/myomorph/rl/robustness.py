@@ -84,8 +84,13 @@ def run_goals(
                 break
         final[g] = float(np.linalg.norm(inner.data.site_xpos[hand_site][:2] - np.asarray(goal)[:2]))
     env.close()
-    name = "none" if not load else f"{load['kind']} {load.get('mass', '')} kg".strip()
-    return Rollouts(name, np.asarray(goals), hand, joints, returns, final, diverged, inner.dt)
+    return Rollouts(condition_name(load), np.asarray(goals), hand, joints, returns, final, diverged, inner.dt)
+
+
+def condition_name(load: dict | None) -> str:
+    """A condition's name in ``robustness.npz`` and the result's ``robustness`` table: ``none``
+    without a load, else e.g. ``chaotic 2.14 kg`` (the mass as the spec writes it)."""
+    return "none" if not load else f"{load['kind']} {load.get('mass', '')} kg".strip()
 
 
 def save(rollouts: list[Rollouts], path: Path) -> None:
