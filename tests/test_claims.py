@@ -526,3 +526,25 @@ def test_the_robustness_claims_name_conditions_their_spec_evaluates():
                 for path in (c.metric, c.minus):
                     if path and path.startswith("robustness/"):
                         assert path.split("/")[1] in names, (c.claim, budget, names)
+
+
+def test_curve_mean_scores_the_area_under_the_learning_curve(tmp_path):
+    """Two groups end at the same return; the one that got there earlier is the more
+    data-efficient (score curve_mean: trapezoid area over the steps / step range)."""
+    steps = [0.0, 1.0, 2.0, 4.0]
+    early, late = [-10.0, -2.0, -1.0, -1.0], [-10.0, -9.0, -5.0, -1.0]
+    runs, metrics = [], []
+    for seed in (1, 2, 3):
+        runs.append(({"morphology": "muscle"}, seed, {"test_return_mean": -1.0}))
+        metrics.append({"step": steps, "test_return_mean": [v - 0.01 * seed for v in early]})
+        runs.append(({"morphology": "torque"}, seed, {"test_return_mean": -1.0}))
+        metrics.append({"step": steps, "test_return_mean": [v - 0.01 * seed for v in late]})
+    sweep = _fake_sweep(tmp_path, "rl", runs, metrics)
+    (claim,) = [c for c in CLAIMS if c.score == "curve_mean" and c.spec == "fig3_rl_reaching"]
+    claim = dataclasses.replace(claim, spec="rl", where={}, rl=False)
+    res = evaluate(claim, sweep, "quick")
+    expected = (0.5 * (-10 - 2) + 0.5 * (-2 - 1) + 2 * (-1.0)) / 4 - 0.02  # seed 2, the IQM of 3
+    assert res.groups[0].iqm == pytest.approx(expected) and res.verdict == "reproduced"
+    final = dataclasses.replace(claim, score="final")
+    assert evaluate(final, sweep, "quick").verdict.startswith("inconclusive")  # the same end
+    assert "area under the learning curve" in claims_table([res])[-1]

@@ -37,6 +37,9 @@ Each run gives one number, its *score* (``Claim.score``):
 * ``late_best``: the best value (max, or min when lower is better) of the ``metrics.csv`` column
   over the rows of the last ``late`` fraction of the run's steps (column ``step``; default the last
   tenth): how high the run got late in training, not only where it stopped;
+* ``curve_mean``: the mean of the ``metrics.csv`` column over the run's steps (trapezoid area
+  over column ``step``, divided by the step range): the area under the learning curve, the
+  data-efficiency score of a run (higher for a run that learns earlier, at the same end);
 * ``area``: ``result.json[metric]`` is a curve over ``result.json[over]`` (e.g. the relative
   return over the force levels): its trapezoid area divided by the x range, i.e. the curve's mean
   over the x interval (1 for a curve that stays at 1).
@@ -70,7 +73,7 @@ from myomorph.report.stats import iqm, stratified_bootstrap_ci
 from myomorph.studies import hopping_fmax
 
 KINDS = ("less", "not_worse", "spread_less", "worst", "below_zero", "at_most_zero", "some_better")
-SCORES = ("final", "late_best", "area")
+SCORES = ("final", "late_best", "curve_mean", "area")
 #: significance level of the ``some_better`` test (one-sided)
 TOP_RUNS_ALPHA = 0.05
 
@@ -191,6 +194,19 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         where={"task": "ArmReachPrecise"},
         higher_is_better=True,
         rl=True,
+    ),
+    Claim(
+        "Precise reaching (RL): the muscle arm is more data-efficient (higher area under the test "
+        "return's learning curve)",
+        "fig3_rl_reaching",
+        "less",
+        M,
+        (T,),
+        metric="test_return_mean",
+        where={"task": "ArmReachPrecise"},
+        higher_is_better=True,
+        rl=True,
+        score="curve_mean",
     ),
     Claim(
         "Fast reaching (RL): the torque arm is similar or better",
@@ -481,6 +497,16 @@ def _final(run, metric: str) -> float | None:
     return float(value)
 
 
+def _trapezoid_mean(x: np.ndarray, y: np.ndarray) -> float | None:
+    """The trapezoid area under ``y(x)`` (sorted by x) divided by the x range; None for fewer
+    than two points or an empty range."""
+    order = np.argsort(x)
+    x, y = x[order], y[order]
+    if len(x) < 2 or x[-1] <= x[0]:
+        return None
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)) / (x[-1] - x[0]))
+
+
 def run_score(run, claim: Claim) -> float | None:
     """One run's number for ``claim`` (its ``score``, module docstring); None when the run has
     none (the metric is missing or not finite)."""
@@ -503,17 +529,21 @@ def run_score(run, claim: Claim) -> float | None:
         values, steps = values[ok], steps[ok]
         late = values[steps >= (1.0 - claim.late) * steps.max()]
         return float(late.max() if claim.higher_is_better else late.min())
+    if claim.score == "curve_mean":
+        values, steps = run.column(claim.metric), run.column("step")
+        if values is None or steps is None or len(steps) != len(values):
+            return None
+        ok = np.isfinite(values) & np.isfinite(steps)
+        return _trapezoid_mean(steps[ok], values[ok])
     if claim.score == "area":
         result = run.result or {}
         y, x = result.get(claim.metric), result.get(claim.over)
         if not isinstance(y, list) or not isinstance(x, list) or len(x) != len(y) or len(x) < 2:
             return None
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-        order = np.argsort(x)
-        x, y = x[order], y[order]
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))) or x[-1] <= x[0]:
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
             return None
-        return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)) / (x[-1] - x[0]))
+        return _trapezoid_mean(x, y)
     raise ValueError(f"unknown score {claim.score!r} (choose from {SCORES})")
 
 
@@ -705,6 +735,8 @@ def _metric_text(claim: Claim) -> str:
         return f"best {claim.metric} over the last {claim.late:.0%} of the steps"
     if claim.score == "area":
         return f"mean of {claim.metric} over {claim.over} (area / range)"
+    if claim.score == "curve_mean":
+        return f"mean of {claim.metric} over the steps (area under the learning curve / steps)"
     if claim.minus is not None:
         return f"{claim.metric} - {claim.minus}"
     return claim.metric
