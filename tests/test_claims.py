@@ -548,3 +548,44 @@ def test_curve_mean_scores_the_area_under_the_learning_curve(tmp_path):
     final = dataclasses.replace(claim, score="final")
     assert evaluate(final, sweep, "quick").verdict.startswith("inconclusive")  # the same end
     assert "area under the learning curve" in claims_table([res])[-1]
+
+
+def test_study_figures_are_drawn_where_their_files_are(tmp_path, monkeypatch):
+    calls = []
+
+    def draws(sweep):
+        calls.append(sweep.name)
+        return sweep / "report" / "x.png"
+
+    def finds_nothing(sweep):
+        raise FileNotFoundError("nothing here")
+
+    def breaks(sweep):
+        raise ValueError("bad data")
+
+    import sys
+
+    module = sys.modules[__name__]
+    monkeypatch.setattr(module, "draws", draws, raising=False)
+    monkeypatch.setattr(module, "finds_nothing", finds_nothing, raising=False)
+    monkeypatch.setattr(module, "breaks", breaks, raising=False)
+    monkeypatch.setattr(
+        reproduce_mod,
+        "STUDY_FIGURES",
+        (
+            ("a.npz", f"{__name__}:draws", "A"),
+            ("a.npz", f"{__name__}:finds_nothing", "B"),
+            ("b.npz", f"{__name__}:breaks", "C"),
+        ),
+    )
+    for sweep, files in (("one", ["a.npz"]), ("two", ["a.npz", "b.npz"]), ("none", [])):
+        (tmp_path / sweep / "run").mkdir(parents=True)
+        for f in files:
+            (tmp_path / sweep / "run" / f).write_bytes(b"")
+    logged = []
+    assert reproduce_mod.draw_study_figures(tmp_path / "one", logged.append) == [tmp_path / "one" / "report" / "x.png"]
+    assert logged == []  # nothing to draw for B: left out quietly
+    reproduce_mod.draw_study_figures(tmp_path / "two", logged.append)
+    assert logged == ["no figure of the C (ValueError: bad data)"]
+    assert reproduce_mod.draw_study_figures(tmp_path / "none", logged.append) == []
+    assert calls == ["one", "two"]

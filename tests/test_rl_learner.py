@@ -48,9 +48,11 @@ def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path, capsys):
     np.testing.assert_array_equal(rollouts[0].goals, robustness.fixed_goals(2))
     # the same goals, another load: the paths differ
     assert not np.allclose(rollouts[0].hand, rollouts[2].hand)
-    from myomorph.report.robustness import plot_sweep
+    from myomorph.experiments.reproduce import draw_study_figures
 
-    assert plot_sweep(tmp_path / "mpo_test").stat().st_size > 0
+    # the claims page draws the Fig. 8 figure for a sweep with robustness evaluations (only)
+    (figure,) = draw_study_figures(tmp_path / "mpo_test")
+    assert figure == tmp_path / "mpo_test" / "report" / "robustness.png" and figure.stat().st_size > 0
 
 
 def test_reset_with_a_goal_fixes_it():

@@ -164,13 +164,10 @@ def reproduce(
                 status[name] = run_counts(load_spec(name), budget, sweep_dir)
             try:
                 pages[name] = report(sweep_dir)
-                mpc = name not in generated and load_spec(name).learner == "mpc"
-                if mpc and any(sweep_dir.glob("*/mpc_trajectory.npz")):
-                    from myomorph.report.mpc import plot_sweep
-
-                    plot_sweep(sweep_dir)  # report/mpc_cost_over_time.png (Fig. 7 style)
             except (FileNotFoundError, ValueError) as exc:
                 log(f"{name}: no report ({exc})")
+                continue
+            draw_study_figures(sweep_dir, log=lambda msg, name=name: log(f"{name}: {msg}"))
     results = [evaluate(c, out / load_spec(c.spec).sweep_name(budget=budget), budget) for c in claims]
     figures = {name: sorted(pages[name].parent.glob("*.png")) for name in pages}
     codes = {name: provenance(sweep_dir) for name, sweep_dir in sweeps.items()}
@@ -194,6 +191,37 @@ def reproduce(
             Path(publish), budget, results, status, figures, preface, missing=missing, pending=pending, codes=codes
         )
     return page
+
+
+#: The figures beyond the learning curves: (a file some run of the sweep wrote, the function
+#: that draws the sweep's figure from such files into ``SWEEP/report/``, what it shows).
+STUDY_FIGURES: tuple[tuple[str, str, str], ...] = (
+    ("mpc_trajectory.npz", "myomorph.report.mpc:plot_sweep", "MPC cost over time (Fig. 7, 9, 13)"),
+    ("mpc_trajectory.npz", "myomorph.report.squat_force:plot_sweep", "hip height under the hip force (Fig. 9)"),
+    ("robustness.npz", "myomorph.report.robustness:plot_sweep", "trajectories under the loads (Fig. 8)"),
+    ("forces.npz", "myomorph.report.forces:plot_sweep", "hopping under random forces (Fig. 10)"),
+)
+
+
+def draw_study_figures(sweep_dir: Path, log: Callable[[str], None] = lambda msg: None) -> list[Path]:
+    """Draw the :data:`STUDY_FIGURES` whose files the sweep's runs wrote (into its
+    ``report/``, where the page picks up every PNG); returns their paths. A figure that does
+    not apply to the sweep (its function finds nothing to draw: the hip-force one for an MPC
+    sweep without hip forces) is left out; one that cannot be drawn is logged and left out."""
+    import importlib
+
+    drawn = []
+    for filename, where, what in STUDY_FIGURES:
+        if not any(Path(sweep_dir).glob(f"*/{filename}")):
+            continue
+        module, function = where.split(":")
+        try:
+            drawn.append(getattr(importlib.import_module(module), function)(Path(sweep_dir)))
+        except FileNotFoundError:  # no run holds what this figure draws: it does not apply
+            continue
+        except (ValueError, KeyError, OSError) as exc:
+            log(f"no figure of the {what} ({type(exc).__name__}: {exc})")
+    return drawn
 
 
 def provenance(sweep_dir: Path) -> str:
@@ -329,4 +357,14 @@ def _publish(
     return page
 
 
-__all__ = ["FOLLOW_UPS", "FollowUp", "NOT_STUDIES", "provenance", "reproduce", "run_follow_ups", "study_specs"]
+__all__ = [
+    "FOLLOW_UPS",
+    "FollowUp",
+    "NOT_STUDIES",
+    "STUDY_FIGURES",
+    "draw_study_figures",
+    "provenance",
+    "reproduce",
+    "run_follow_ups",
+    "study_specs",
+]

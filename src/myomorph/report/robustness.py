@@ -54,7 +54,7 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology",
     """The figure for a sweep of ``mpo`` runs with robustness evaluations: per value of ``by``
     (a grid axis), the run with the best final test return, as the paper shows.
 
-    Reads each run directory's ``config.json``, ``result.json`` and ``robustness.npz``; writes
+    Reads each finished run directory's ``config.json``, ``result.json`` and ``robustness.npz``; writes
     ``out`` (default ``SWEEP_DIR/report/robustness.png``); ``goals``: how many of the fixed
     goals to draw (the paper shows three; up to the run's ``robustness_goals``).
     """
@@ -62,7 +62,8 @@ def plot_sweep(sweep_dir: Path, out: Path | None = None, by: str = "morphology",
         raise ValueError(f"robustness: goals must be a positive integer, got {goals!r}")
     sweep_dir = Path(sweep_dir)
     best: dict[str, tuple[float, Path]] = {}
-    for run in sorted(p for p in sweep_dir.iterdir() if (p / "robustness.npz").exists()):
+    finished = (p for p in sweep_dir.iterdir() if (p / "robustness.npz").exists() and (p / "result.json").exists())
+    for run in sorted(finished):
         record = json.loads((run / "config.json").read_text())
         result = json.loads((run / "result.json").read_text())
         label = str(record["cell"].get(by, record["config"].get("env_id")))
