@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from myomorph.experiments import parse_spec, run_spec
+from myomorph.experiments import SpecError, parse_spec, run_spec
 from myomorph.rl import robustness
 from myomorph.rundir.context import read_checkpoint
 from myomorph.experiments.adapters.mpo import MPO_DEFAULTS, training_config
@@ -43,6 +43,7 @@ def test_mpo_learner_trains_reports_and_evaluates_loads(tmp_path, capsys):
     assert not (run_dir / "mpo").exists() and (run_dir / "checkpoint.pkl").exists()
     # a sweep's run never trains on (its steps are in its id): the final checkpoint has no replay
     assert "replay" not in read_checkpoint(run_dir / "checkpoint.pkl")["state"]["agent"]
+    assert res["robustness_policy"] == {"policy": "last"}  # the default: the latest policy
     rollouts = robustness.load(run_dir / "robustness.npz")
     assert [r.name for r in rollouts] == ["none", "dynamic 1.5 kg", "chaotic 1.0 kg"]
     np.testing.assert_array_equal(rollouts[0].goals, robustness.fixed_goals(2))
@@ -86,3 +87,33 @@ def test_paper_presets_pick_the_morphology_settings():
     )
     pd = training_config({**MPO_DEFAULTS, "env_id": "myomorph/ArmReachPrecise-pd-v0", "agent_preset": "paper"})
     assert muscle["agent"]["lr_actor"] == 3e-4 and pd["agent"]["lr_actor"] == 1e-3
+
+
+def test_the_robustness_evaluation_can_read_the_best_epochs_policy(tmp_path):
+    """robustness_policy = "best": the policy of the epoch with the best test return (the
+    paper's choice), adopted with the training from a sweep that evaluated the last one; a run
+    without policy_best.pt falls back to the last policy and says so."""
+    first = run_spec(parse_spec(SPEC), tmp_path, backend="serial", log=None)
+    best_spec = SPEC.replace('name = "mpo_test"', 'name = "mpo_best"') + 'robustness_policy = "best"\n'
+    runs = parse_spec(best_spec).expand()
+    assert runs[0].config["robustness_policy"] == "best"
+    assert "robustness_policy" not in parse_spec(SPEC).expand()[0].config  # unset: not in the config (id)
+    second = run_spec(parse_spec(best_spec), tmp_path, backend="serial", log=None)
+    assert second.ok
+    run_dir = second.runs[0].dir
+    res = json.loads((run_dir / "result.json").read_text())
+    choice = res["robustness_policy"]
+    assert choice["policy"] == "best" and choice["epoch"] in (1, 2) and choice["since_epoch"] == 1
+    rows = (first.runs[0].dir / "metrics.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    returns = [float(r.split(",")[header.index("test_return_mean")]) for r in rows[1:]]
+    assert choice["test_return_mean"] == max(returns)
+    assert choice["epoch"] == 1 + returns.index(max(returns))
+    (run_dir / "policy_best.pt").unlink()
+    assert robustness.policy_choice(run_dir, "best") == {
+        "policy": "last",
+        "asked": "best",
+        "reason": "the run has no policy_best.pt (trained before it was kept)",
+    }
+    with pytest.raises(SpecError, match="robustness_policy"):
+        parse_spec(SPEC + "robustness_policy = 3\n").expand()

@@ -480,3 +480,53 @@ def test_a_log_without_a_newer_column_still_resumes(tmp_path, monkeypatch):
     resumed = read_log(tmp_path / "metrics.csv")
     assert len(resumed) == 2 and "test_final_distance_mean" not in resumed[1]
     assert list(resumed[1]) == [c for c in COLUMNS if c != "test_final_distance_mean"]
+
+
+def _policy_tensors(path):
+    from myomorph.rl.policy_file import read_policy_file
+
+    header, model, _ = read_policy_file(path)
+    return header, model
+
+
+def test_the_best_epochs_policy_is_kept_and_resumes_exactly(tmp_path):
+    """policy_best.pt is the policy of the epoch with the highest mean test return (the first of
+    a tie), named in its header; a resumed run keeps the same one."""
+    straight, split = tmp_path / "straight", tmp_path / "split"
+    _train(straight, 500)
+    rows = read_log(straight / "metrics.csv")
+    returns = [float(row["test_return_mean"]) for row in rows]
+    best = int(np.argmax(returns))
+    header, model = _policy_tensors(straight / "policy_best.pt")
+    assert header["trained"] == {
+        "since_epoch": 1,
+        "epoch": best + 1,
+        "step": int(rows[best]["step"]),
+        "test_return_mean": returns[best],
+    }
+    policy = load_policy(straight, "best")
+    assert policy.trained == header["trained"] and load_policy(straight).trained is None
+    _train(split, 200)
+    _train(split, 500)
+    header_b, model_b = _policy_tensors(split / "policy_best.pt")
+    assert header_b["trained"] == header["trained"]
+    assert all(torch.equal(model[k], model_b[k]) for k in model)
+    if best + 1 < len(rows):  # the best epoch is not the last: the files differ
+        _, last = _policy_tensors(straight / "policy.pt")
+        assert not all(torch.equal(model[k], last[k]) for k in model)
+    with pytest.raises(ValueError, match="which"):
+        load_policy(straight, "median")
+
+
+def test_a_checkpoint_from_before_the_best_policy_tracks_it_from_its_resume(tmp_path):
+    import pickle
+
+    _train(tmp_path, 200)
+    path = tmp_path / "checkpoint.pkl"
+    payload = read_checkpoint(path)
+    del payload["state"]["counters"]["best"]  # written before the trainer kept the best policy
+    path.write_bytes(pickle.dumps(payload))
+    (tmp_path / "policy_best.pt").unlink()
+    _train(tmp_path, 400)
+    header, _ = _policy_tensors(tmp_path / "policy_best.pt")
+    assert header["trained"]["since_epoch"] == 3 and header["trained"]["epoch"] >= 3

@@ -20,6 +20,9 @@ annotates the function (it registers nothing):
   (an int is accepted for a float and converted);
 * ``report``: the report's default metrics, e.g. ``{"metrics": ["best_cost"], "x":
   "evaluations", "logy": True}``;
+* ``optional``: keys a spec may set beside ``defaults`` that stay out of a run's config (and
+  so out of its id) unless set: a key added to a learner after runs were computed leaves
+  their ids as they were;
 * ``trains_as``, ``evaluation_keys``, ``training_files``: for a learner that trains and then
   evaluates, the learner whose training it runs (by name, e.g. ``"mpo"``), the config keys
   that only change the evaluation after training, and the files that hold the finished
@@ -63,6 +66,7 @@ def learner(
     trains_as: str | None = None,
     evaluation_keys: tuple[str, ...] = (),
     training_files: tuple[str, ...] = (),
+    optional: dict | None = None,
 ) -> Callable[[Learner], Learner]:
     """Decorator: annotate a learner function with its config and report defaults, and what
     its training is (see the module docstring). It registers nothing: the name lives in
@@ -71,6 +75,8 @@ def learner(
         raise ValueError("give a learner either a config class or a defaults dict, not both")
     if (evaluation_keys or training_files) and trains_as is None:
         raise ValueError("evaluation_keys and training_files describe a training: give trains_as too")
+    if optional and (defaults is None or set(optional) & set(defaults)):
+        raise ValueError("optional keys go beside a defaults dict, not in it")
 
     def decorate(fn: Learner) -> Learner:
         fn.config = config
@@ -79,6 +85,7 @@ def learner(
         fn.trains_as = trains_as
         fn.evaluation_keys = tuple(evaluation_keys)
         fn.training_files = tuple(training_files)
+        fn.optional_defaults = copy.deepcopy(optional or {})
         return fn
 
     return decorate
@@ -138,6 +145,15 @@ def learner_defaults(fn: Learner) -> dict | None:
     if config is not None:
         return config.defaults()
     return copy.deepcopy(getattr(fn, "defaults", None))
+
+
+def learner_optional_defaults(fn: Learner) -> dict:
+    """The learner's optional keys and their defaults (``{}`` if none): set by a spec, they
+    join the run's config; unset, they are absent from it."""
+    config = learner_config(fn)
+    if config is not None and hasattr(config, "optional_defaults"):
+        return dict(config.optional_defaults())
+    return copy.deepcopy(getattr(fn, "optional_defaults", None) or {})
 
 
 def learner_report_defaults(fn: Learner) -> dict:

@@ -44,7 +44,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .learners import get_learner, learner_config, learner_defaults
+from .learners import get_learner, learner_config, learner_defaults, learner_optional_defaults
 
 BUDGETS = ("quick", "medium", "paper")
 TOP_KEYS = ("name", "description", "learner", "seeds", "base", "grid", *BUDGETS, "report")
@@ -118,9 +118,9 @@ class Spec:
         fn = get_learner(self.learner)
         defaults, config_class = learner_defaults(fn), learner_config(fn)
         config0 = dict(defaults or {})
-        if defaults is not None and hasattr(config_class, "optional_defaults"):
-            # optional fields (absent from the resolved config at their default) may be set too
-            defaults = {**defaults, **config_class.optional_defaults()}
+        if defaults is not None:
+            # optional keys (absent from the resolved config at their default) may be set too
+            defaults = {**defaults, **learner_optional_defaults(fn)}
         for table in BUDGETS:
             use = table == budget
             for key, value in self.budget_table(table).items():

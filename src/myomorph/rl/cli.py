@@ -108,13 +108,13 @@ def _play(args) -> int:
     run_dir = _train_dir(Path(args.run_dir))
     video_dir = None
     if args.video:
-        settings = load_policy(run_dir).settings
+        settings = load_policy(run_dir, args.policy).settings
         problem = renderer_problem(settings["env"], settings.get("env_kwargs"))
         if problem:
             print(f"no video: {problem}")
         else:
             video_dir = Path(tempfile.mkdtemp(prefix="myomorph-video-"))
-    out = evaluate(run_dir, episodes=args.episodes, seed=args.seed, video_dir=video_dir)
+    out = evaluate(run_dir, episodes=args.episodes, seed=args.seed, video_dir=video_dir, which=args.policy)
     print(
         f"score {out['score']:.3f} +- {out['std']:.3f} over {args.episodes} episodes "
         f"(lengths {min(out['lengths'])}..{max(out['lengths'])})"
@@ -149,5 +149,11 @@ def add_cli(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--video", help="write one episode as this MP4 file (needs a renderer, e.g. MUJOCO_GL=egl, and imageio-ffmpeg)"
+    )
+    p.add_argument(
+        "--policy",
+        choices=("last", "best"),
+        default="last",
+        help="the latest policy (policy.pt, default) or the best epoch's (policy_best.pt: highest mean test return)",
     )
     p.set_defaults(func=_play)

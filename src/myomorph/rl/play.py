@@ -15,7 +15,7 @@ import numpy as np
 from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig
 from myomorph.rl.envs import ActionRescaler, EnvSpec, make_env
-from myomorph.rl.policy_file import POLICY, read_policy_file
+from myomorph.rl.policy_file import BEST_POLICY, POLICY, read_policy_file
 from myomorph.rl.trainer import int_seeds, run_test_episodes
 from myomorph.rundir import store
 
@@ -28,13 +28,21 @@ class Policy:
     Attributes:
         agent: the restored ``MPOAgent`` (without its replay).
         settings: the run's settings (env id, env kwargs, seed, agent config).
+        trained: what the policy file says of when it was taken (a best policy's epoch, step
+            and test return), or None.
     """
 
     def __init__(
-        self, agent: MPOAgent, settings: dict[str, Any], action_low: np.ndarray, action_high: np.ndarray
+        self,
+        agent: MPOAgent,
+        settings: dict[str, Any],
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+        trained: dict | None = None,
     ) -> None:
         self.agent = agent
         self.settings = settings
+        self.trained = trained
         self._rescale = ActionRescaler(gym.spaces.Box(action_low, action_high, dtype=np.float64))
 
     def unit_action(self, obs: np.ndarray) -> np.ndarray:
@@ -46,29 +54,48 @@ class Policy:
         return self._rescale(self.unit_action(obs))
 
 
-def load_policy(run_dir: str | Path) -> Policy:
-    """Restores the latest policy of a run from its weights-only ``policy.pt``.
+#: ``which`` policy of a run -> its file: the latest, or the best epoch's (highest mean test return).
+POLICY_FILES = {"last": POLICY, "best": BEST_POLICY}
+
+
+def policy_path(run_dir: str | Path, which: str = "last") -> Path:
+    """The file of a run's ``which`` policy (:data:`POLICY_FILES`); ValueError for another name."""
+    if which not in POLICY_FILES:
+        raise ValueError(f"policy: which must be one of {', '.join(POLICY_FILES)}, got {which!r}")
+    return Path(run_dir) / POLICY_FILES[which]
+
+
+def load_policy(run_dir: str | Path, which: str = "last") -> Policy:
+    """Restores a run's policy from its weights-only policy file: the latest (``policy.pt``)
+    or, with ``which="best"``, the best epoch's (``policy_best.pt``).
 
     Only that file is read (with ``torch.load(weights_only=True)``), never the pickled
     checkpoint, so a run directory from someone else runs no code here.
 
     Args:
         run_dir: a run directory of ``train``, ``myomorph train`` or the runner's ``mpo``.
+        which: ``"last"`` or ``"best"`` (:data:`POLICY_FILES`).
 
     Returns:
-        The deterministic policy.
+        The deterministic policy (``Policy.trained``: the best file's epoch, step and test
+        return; None for the latest).
 
     Raises:
-        PolicyFileError: no policy file, or one that is refused (not weights-only).
+        PolicyFileError: no such policy file (a run trained before the trainer kept the best
+            policy has no ``policy_best.pt``), or one that is refused (not weights-only).
     """
-    header, model, normalizer = read_policy_file(Path(run_dir) / POLICY)
+    header, model, normalizer = read_policy_file(policy_path(run_dir, which))
     settings = header["settings"]
     config = MPOConfig.from_dict(dict(settings["agent"], device="cpu", buffer_size=1, parallel=1, sequential=1))
     agent = MPOAgent(header["obs_dim"], header["act_dim"], config, num_envs=1)
     agent.model.load_state_dict(model)
     agent.obs_normalizer.load_state_dict(normalizer)
     return Policy(
-        agent, settings, np.asarray(header["action_low"], np.float64), np.asarray(header["action_high"], np.float64)
+        agent,
+        settings,
+        np.asarray(header["action_low"], np.float64),
+        np.asarray(header["action_high"], np.float64),
+        header.get("trained"),
     )
 
 
@@ -79,6 +106,7 @@ def evaluate(
     env: EnvSpec | None = None,
     env_kwargs: dict[str, Any] | None = None,
     video_dir: str | Path | None = None,
+    which: str = "last",
 ) -> dict[str, Any]:
     """Scores the trained policy of a run on fresh, seeded episodes.
 
@@ -90,13 +118,14 @@ def evaluate(
         env_kwargs: defaults to the run's env kwargs.
         video_dir: if given, also records one episode with ``RecordVideo`` when a renderer
             (and imageio-ffmpeg) works; otherwise a warning says why not.
+        which: the latest policy (``"last"``) or the best epoch's (``"best"``).
 
     Returns:
         ``score`` (mean return), ``std``, ``returns``, ``lengths``, ``final_distances`` (the
         hand-goal distance, m, at each episode's end, for tasks that report one; else empty) and
         ``video`` (path or None).
     """
-    policy = load_policy(run_dir)
+    policy = load_policy(run_dir, which)
     if env is None:
         env = policy.settings["env"]
         if not _is_registered(env):

@@ -20,7 +20,11 @@ import torch
 from myomorph.rundir import store
 
 POLICY = "policy.pt"
-"""The policy file's name in a run directory."""
+"""The policy file's name in a run directory (the latest policy, written with each checkpoint)."""
+
+BEST_POLICY = "policy_best.pt"
+"""The best policy's file in a run directory: the policy of the epoch with the highest mean test
+return so far (its header's ``trained`` says which epoch), written whenever an epoch beats it."""
 
 FORMAT = "myomorph-policy-1"
 
@@ -29,8 +33,10 @@ class PolicyFileError(ValueError):
     """A policy file that is missing, refused (not weights-only) or not a myomorph policy."""
 
 
-def save_policy_file(path: str | Path, agent: Any, settings: dict, spaces: dict) -> None:
-    """Write ``agent``'s networks and observation normaliser as a weights-only policy file."""
+def save_policy_file(path: str | Path, agent: Any, settings: dict, spaces: dict, trained: dict | None = None) -> None:
+    """Write ``agent``'s networks and observation normaliser as a weights-only policy file;
+    ``trained`` (JSON-able, e.g. the epoch, step and test return of a best policy) goes into
+    the header as ``trained``."""
     tensors = {f"model.{k}": v.detach().cpu() for k, v in agent.model.state_dict().items()}
     normalizer = {}
     for key, value in agent.obs_normalizer.state_dict().items():
@@ -45,6 +51,7 @@ def save_policy_file(path: str | Path, agent: Any, settings: dict, spaces: dict)
         action_low=np.asarray(spaces["action_low"], np.float64).tolist(),
         action_high=np.asarray(spaces["action_high"], np.float64).tolist(),
         obs_normalizer=normalizer,
+        **({"trained": trained} if trained is not None else {}),
     )
     buffer = io.BytesIO()
     torch.save({"format": FORMAT, "header": json.dumps(store.to_jsonable(header)), "tensors": tensors}, buffer)

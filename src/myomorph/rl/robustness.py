@@ -112,13 +112,37 @@ def load(path: Path) -> list[Rollouts]:
     ]
 
 
+def policy_choice(train_dir: Path, which: str = "last") -> dict:
+    """Which policy of a trained run an evaluation reads, and what it is: ``{"policy": "last"}``,
+    or ``{"policy": "best", "epoch", "step", "test_return_mean", "since_epoch"}`` (the best
+    epoch's policy, as the paper evaluates). A run without ``policy_best.pt`` (trained before
+    the trainer kept it) gets the last policy, and the answer says so (``"asked": "best"``,
+    ``"reason"``)."""
+    from myomorph.rl.play import policy_path
+    from myomorph.rl.policy_file import read_policy_file
+
+    path = policy_path(train_dir, which)
+    if which == "last":
+        return {"policy": "last"}
+    if not path.exists():
+        return {"policy": "last", "asked": which, "reason": f"the run has no {path.name} (trained before it was kept)"}
+    header, _, _ = read_policy_file(path)
+    return {"policy": which, **(header.get("trained") or {})}
+
+
 def evaluate_run(
-    train_dir: Path, loads: list[dict], n_goals: int = 10, goal_seed: int = 0, steps: int | None = None
+    train_dir: Path,
+    loads: list[dict],
+    n_goals: int = 10,
+    goal_seed: int = 0,
+    steps: int | None = None,
+    which: str = "last",
 ) -> list[Rollouts]:
-    """A trained run's policy on the fixed goals, without a load and with each of ``loads``."""
+    """A trained run's policy (``which``: ``"last"`` or ``"best"``, :func:`policy_choice`) on
+    the fixed goals, without a load and with each of ``loads``."""
     from myomorph.rl.play import load_policy
 
-    policy = load_policy(train_dir)
+    policy = load_policy(train_dir, policy_choice(train_dir, which)["policy"])
     env_id, env_kwargs = policy.settings["env"], policy.settings["env_kwargs"]
     goals = fixed_goals(n_goals, goal_seed)
     return [run_goals(policy, env_id, env_kwargs, goals, load, steps) for load in [None, *loads]]

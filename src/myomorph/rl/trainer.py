@@ -2,7 +2,9 @@
 
 The run directory is written through ``myomorph.rundir`` (the service every learner uses):
 one ``metrics.csv`` row per epoch, ``checkpoint.pkl`` (a pickle, for resuming), ``policy.pt``
-(weights only, safe to share; written with every checkpoint), ``result.json``.
+(weights only, safe to share; written with every checkpoint), ``policy_best.pt`` (the same, of
+the epoch with the highest mean test return so far: written whenever an epoch beats it; its
+header's ``trained`` names the epoch), ``result.json``.
 
 Exact resume. A checkpoint is written at the end of an epoch (after its test episodes and
 its log row). It holds the agent (networks, targets, optimisers, dual variables,
@@ -41,7 +43,7 @@ from myomorph.rl.agent import MPOAgent
 from myomorph.rl.config import MPOConfig, TrainSchedule
 from myomorph.rl.envs import ActionRescaler, EnvSpec, flatten_packet, make_env, make_vector_env
 from myomorph.rl.logger import COLUMNS, progress_line, tensorboard_writer
-from myomorph.rl.policy_file import POLICY, save_policy_file
+from myomorph.rl.policy_file import BEST_POLICY, POLICY, save_policy_file
 from myomorph.rundir import RunContext, run_in_dir, seed_sequence, store
 from myomorph.rundir.context import read_checkpoint
 
@@ -312,6 +314,9 @@ def _run(
     session_start = time.perf_counter()
     wall_time0 = counters["wall_time"]  # seconds spent in earlier sessions
     session_steps0 = agent.steps
+    # The best epoch so far (for policy_best.pt); a checkpoint from before the trainer kept it
+    # starts the comparison at its first epoch after this resume ("since_epoch").
+    counters.setdefault("best", {"since_epoch": counters["epoch"] + 1})
     if progress and agent.steps < total_steps:
         run.progress(agent.steps, total_steps, unit="step")  # starts its clock (prints nothing)
     try:
@@ -368,6 +373,11 @@ def _run(
             if infos:
                 for key in infos[0]:
                     row[key] = float(np.mean([i[key] for i in infos]))
+            if run is not None and _beats(row["test_return_mean"], counters["best"]):
+                counters["best"] = dict(
+                    counters["best"], epoch=row["epoch"], step=row["step"], test_return_mean=row["test_return_mean"]
+                )
+                save_policy_file(run.run_dir / BEST_POLICY, agent, settings, spaces, trained=counters["best"])
             unknown = set(row) - set(COLUMNS)
             if unknown:
                 raise KeyError(f"unknown log columns: {sorted(unknown)}")
@@ -416,6 +426,14 @@ def _run(
         wall_time=last.get("time", counters["wall_time"]),
         env_state=mode,
     )
+
+
+def _beats(test_return: float | None, best: dict) -> bool:
+    """Whether an epoch's mean test return beats the best so far (the first finite one does;
+    a tie keeps the earlier epoch)."""
+    if test_return is None or not np.isfinite(test_return):
+        return False
+    return "test_return_mean" not in best or test_return > best["test_return_mean"]
 
 
 def _refuse_to_extend_without_replay(run_dir: Path, steps: int) -> None:

@@ -13,7 +13,7 @@ import gymnasium as gym
 from myomorph.envs import agent_preset
 from myomorph.experiments.learners import learner
 from myomorph.rl.config import MPOConfig, TrainSchedule
-from myomorph.rl.policy_file import POLICY
+from myomorph.rl.policy_file import BEST_POLICY, POLICY
 from myomorph.rl.trainer import REPORT, train
 from myomorph.rundir import store
 
@@ -64,11 +64,17 @@ def training_config(config: dict) -> dict:
     return out
 
 
+#: Keys a spec may set that are absent from a run's config at their default, so that adding
+#: them changed no run id: ``robustness_policy``, the policy the robustness evaluation reads
+#: (``"last"``: the latest, as every run before the key did; ``"best"``: the best epoch's, the
+#: paper's choice; a run trained before the trainer kept it falls back to the last, and its
+#: result says so).
+MPO_OPTIONAL = {"robustness_policy": "last"}
 #: The keys of MPO_DEFAULTS that act after training only (the training ignores them).
-EVALUATION_KEYS = ("robustness", "robustness_goals")
+EVALUATION_KEYS = ("robustness", "robustness_goals", "robustness_policy")
 #: What a finished training leaves that resuming it needs (the trainer's checkpoint, its
-#: metrics rows and the policy file), and the versions it ran with.
-TRAINING_FILES = (store.CHECKPOINT, store.METRICS, POLICY, store.VERSIONS)
+#: metrics rows and the policy files), and the versions it ran with.
+TRAINING_FILES = (store.CHECKPOINT, store.METRICS, POLICY, BEST_POLICY, store.VERSIONS)
 
 
 @learner(
@@ -77,6 +83,7 @@ TRAINING_FILES = (store.CHECKPOINT, store.METRICS, POLICY, store.VERSIONS)
     trains_as="mpo",
     evaluation_keys=EVALUATION_KEYS,
     training_files=TRAINING_FILES,
+    optional=MPO_OPTIONAL,
 )
 def run_mpo(config: dict, run) -> dict:
     """Train MPO as the config says (keys of ``MPO_DEFAULTS``), resuming if interrupted."""
@@ -94,7 +101,12 @@ def run_mpo(config: dict, run) -> dict:
     if config["robustness"] is not None:
         from myomorph.rl import robustness
 
-        rollouts = robustness.evaluate_run(run.run_dir, config["robustness"], config["robustness_goals"])
+        which = config.get("robustness_policy", MPO_OPTIONAL["robustness_policy"])
+        choice = robustness.policy_choice(run.run_dir, which)
+        rollouts = robustness.evaluate_run(
+            run.run_dir, config["robustness"], config["robustness_goals"], which=choice["policy"]
+        )
         robustness.save(rollouts, run.run_dir / "robustness.npz")
         result["robustness"] = robustness.summary(rollouts)
+        result["robustness_policy"] = choice
     return result
