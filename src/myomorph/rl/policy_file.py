@@ -67,6 +67,11 @@ def read_policy_file(path: str | Path) -> tuple[dict, dict[str, torch.Tensor], d
     """
     path = Path(path)
     if not path.is_file():
+        if path.name == BEST_POLICY:
+            raise PolicyFileError(
+                f"no best policy {path}: the run was trained before the trainer kept one, or has not"
+                f" finished an epoch with a test return yet; its latest policy is {POLICY}"
+            )
         raise PolicyFileError(f"no policy file {path} (every MPO run writes one with its checkpoints)")
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
