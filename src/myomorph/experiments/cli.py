@@ -99,7 +99,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from .plan import format_plan, plan
-    from .reproduce import study_specs
+    from .reproduce import FOLLOW_UPS, study_specs
 
     try:
         plans = plan(Path(args.out), args.budget, args.specs or study_specs())
@@ -107,6 +107,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(format_plan(plans, args.out, args.budget, workers=args.workers or os.cpu_count() or 1))
+    later = sorted({f.spec for f in FOLLOW_UPS} & {p.spec for p in plans})
+    if later:
+        print(f"not counted: the sweeps generated once {', '.join(later)} has finished (reproduce.FOLLOW_UPS)")
     return 0
 
 
