@@ -165,9 +165,11 @@ def format_plan(plans: list[SpecPlan], out: str | Path, budget: str, workers: in
     seconds = sum(p.seconds_left for p in plans)
     unknown = sum(p.unknown for p in plans)
     adopt = sum(p.counts["adopt"] for p in plans)
+    bound = "at least " if unknown else ""
     total = (
-        f"total: {todo} runs to compute ({adopt} more adopted), {format_duration(seconds)} of compute"
-        f"; on {workers} worker{'s' if workers != 1 else ''} about {format_duration(seconds / max(workers, 1))}"
+        f"total: {todo} runs to compute ({adopt} more adopted), {bound}{format_duration(seconds)} of compute"
+        f"; on {workers} worker{'s' if workers != 1 else ''} {bound or 'about '}"
+        f"{format_duration(seconds / max(workers, 1))}"
     )
     if unknown:
         total += f"; {unknown} runs without an estimate (no finished run like them yet)"
