@@ -4,8 +4,10 @@ All learners train on the same env (one environment), with the same batch size a
 same update ratio (gradient steps per env step), the same 256-256 networks and the same
 torch thread count. Throughput is env steps per second *with updates*, measured after a
 warm-up of ``--warmup`` steps (the learning start of all learners), over ``--steps``
-further steps; the learners are run in turn, ``--repeats`` times, and the median is reported
-(the machine may be shared, so compare the ratios printed at the end, measured in this run).
+further steps; the learners are run in turn, ``--repeats`` times (in the opposite order every
+other repeat, so that a drift of the machine's speed favours no arm), and the median is
+reported, with each ratio also per repeat, from the arms' adjacent measurements (the machine
+may be shared, so compare the ratios printed at the end, measured in this run).
 
 Arms:
 
@@ -473,8 +475,11 @@ def main() -> int:
             f"= {flops / updates[-1] / 1e9:.1f} GFLOP/s",
             flush=True,
         )
-        for name, run in arms.items():
-            rates[name].append(run())
+        # forward in even repeats, backward in odd ones: a drift of the machine's speed over a
+        # repeat then favours no arm on the whole
+        order = list(arms) if repeat % 2 == 0 else list(reversed(arms))
+        for name in order:
+            rates[name].append(arms[name]())
             print(f"  repeat {repeat + 1}: {name}: {rates[name][-1]:.1f} steps/s", flush=True)
     medians = {name: statistics.median(values) for name, values in rates.items()}
     print("\nmedian env steps/s (updates included):")
@@ -484,9 +489,12 @@ def main() -> int:
     for mpo in ours:
         precision = "bfloat16 target critic" if "bfloat16" in mpo else "float32"
         for other in (name for name in medians if name not in ours):
+            per_repeat = [a / b for a, b in zip(rates[mpo], rates[other])]
             print(
                 f"ratio MPO ({precision}) / {other.split(' (')[0]} [{other.split('(')[1].rstrip(')')}]: "
-                f"{medians[mpo] / medians[other]:.2f}x"
+                f"{medians[mpo] / medians[other]:.2f}x (of the medians; per repeat "
+                + ", ".join(f"{r:.2f}" for r in per_repeat)
+                + f", median {statistics.median(per_repeat):.2f}x)"
             )
     peak, update = statistics.median(peaks), statistics.median(updates)
     print(
