@@ -359,6 +359,17 @@ BIPED_CLAIMS: tuple[Claim, ...] = (
         higher_is_better=True,
     ),
     Claim(
+        "Hopping (RL): the muscle Biped is more data-efficient (higher area under the test return's "
+        "learning curve)",
+        "fig3_rl_hopping",
+        "less",
+        M,
+        (T,),
+        metric="test_return_mean",
+        higher_is_better=True,
+        score="curve_mean",
+    ),
+    Claim(
         "Hopping (RL): some late torque runs reach a higher return than every muscle run (best test "
         "return over the last tenth of training)",
         "fig3_rl_hopping",
