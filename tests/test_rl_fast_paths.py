@@ -82,6 +82,26 @@ def test_bfloat16_hidden_layers_move_the_values_by_about_one_percent_of_their_sp
     assert not torch.equal(low, exact)  # it did run in bfloat16
 
 
+@pytest.mark.parametrize("obs_dim,act_dim,sizes,chunk_rows", [(26, 4, (256, 256), 1024), (3, 1, (64, 32, 16), 29)])
+def test_bfloat16_torso_fused_linear_relu_gives_the_unfused_bits(monkeypatch, obs_dim, act_dim, sizes, chunk_rows):
+    """The bfloat16 torso runs as oneDNN's fused linear + ReLU: the same values as addmm then
+    relu_ (the path without oneDNN), for whole and partial blocks."""
+    from myomorph.rl import networks
+
+    if networks._LINEAR_RELU is None:
+        pytest.skip("no oneDNN in this torch build: the unfused path is the only one")
+    torch.manual_seed(3)
+    critic = Critic(obs_dim, act_dim, sizes)
+    critic.CHUNK_ROWS = chunk_rows
+    obs = torch.randn(100, obs_dim)
+    actions = torch.randn(20, 100, act_dim)
+    with torch.inference_mode():
+        fused = critic(obs, actions, torch.bfloat16)
+        monkeypatch.setattr(networks, "_LINEAR_RELU", None)
+        unfused = critic(obs, actions, torch.bfloat16)
+    assert torch.equal(fused, unfused)
+
+
 def test_bfloat16_needs_the_many_sample_path():
     critic = Critic(3, 1, (8,))
     with pytest.raises(ValueError, match="hidden_dtype"):

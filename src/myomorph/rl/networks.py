@@ -17,6 +17,11 @@ from torch.nn import functional as F
 from myomorph.rl.config import MPOConfig
 from myomorph.rl.normalizers import ReturnNormalizer
 
+#: oneDNN's fused linear + ReLU (bias and activation in the product's epilogue). For bfloat16 it
+#: gives ``addmm(...).relu_()``'s bits (tested) in a third less time: CPU ReLU on bfloat16
+#: is a slow separate pass. None where the build has no oneDNN.
+_LINEAR_RELU = getattr(torch.ops.mkldnn, "_linear_pointwise", None) if torch.backends.mkldnn.is_available() else None
+
 
 def _activation(name: str) -> Callable[[torch.Tensor], torch.Tensor]:
     if name == "relu":
@@ -246,7 +251,8 @@ class Critic(nn.Module):
         With a ``hidden_dtype`` other than the actions' (bfloat16), the observation block
         and the weights are rounded to it once per call, the products accumulate in fp32
         and round their outputs to it, and the value head runs per block in the actions'
-        dtype (no bit-identity to keep there).
+        dtype (no bit-identity to keep there). The torso layers then run as oneDNN's fused
+        linear + ReLU (:data:`_LINEAR_RELU`: the same bits as ``addmm`` then ``relu_``).
         """
         n, b, act_dim = actions.shape
         rows_all = n * b
@@ -263,7 +269,10 @@ class Critic(nn.Module):
         flat = actions.reshape(rows_all, act_dim).to(dtype)
         obs_block = F.linear(obs, self.w_obs, self.b_in).to(dtype)
         w_act_t, last = self.w_act.t().to(dtype), bufs[-1]
-        torso = [(layer.bias.to(dtype), layer.weight.t().to(dtype)) for layer in self.torso]
+        fused = low and _LINEAR_RELU is not None  # bfloat16 torso layers as one oneDNN call each
+        torso = [
+            (layer.bias.to(dtype), (layer.weight if fused else layer.weight.t()).to(dtype)) for layer in self.torso
+        ]
         values = torch.empty(rows_all, dtype=actions.dtype, device=actions.device) if low else None
         for first in range(0, n, k):
             block = slice(first * b, min(first + k, n) * b)
@@ -272,8 +281,11 @@ class Critic(nn.Module):
             h = torch.mm(flat[block], w_act_t, out=outs[0])
             h.view(-1, b, h.shape[1]).add_(obs_block)  # broadcasts over the block's samples
             h.relu_()
-            for (bias, weight_t), out in zip(torso, outs[1:]):
-                h = torch.addmm(bias, h, weight_t, out=out).relu_()
+            for (bias, weight), out in zip(torso, outs[1:]):
+                if fused:
+                    h = _LINEAR_RELU(h, weight, bias, "relu", [], "")
+                else:
+                    h = torch.addmm(bias, h, weight, out=out).relu_()
             if low:
                 values[block] = F.linear(h.to(actions.dtype), self.value.weight, self.value.bias).squeeze(-1)
         if low:
