@@ -359,8 +359,7 @@ BIPED_CLAIMS: tuple[Claim, ...] = (
         higher_is_better=True,
     ),
     Claim(
-        "Hopping (RL): the muscle Biped is more data-efficient (higher area under the test return's "
-        "learning curve)",
+        "Hopping (RL): the muscle Biped is more data-efficient (higher area under the test return's learning curve)",
         "fig3_rl_hopping",
         "less",
         M,
