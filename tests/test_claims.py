@@ -589,3 +589,10 @@ def test_study_figures_are_drawn_where_their_files_are(tmp_path, monkeypatch):
     assert logged == ["no figure of the C (ValueError: bad data)"]
     assert reproduce_mod.draw_study_figures(tmp_path / "none", logged.append) == []
     assert calls == ["one", "two"]
+
+
+def test_a_sweep_without_finished_runs_is_not_run(tmp_path):
+    sweep = _fake_sweep(tmp_path, "rl", [({"morphology": "muscle"}, 1, None), ({"morphology": "torque"}, 1, None)])
+    claim = Claim("x", "rl", "less", {"morphology": "muscle"}, ({"morphology": "torque"},), rl=True)
+    res = evaluate(claim, sweep, "medium")
+    assert res.verdict == "not run" and "no finished run in rl" in res.note

@@ -662,6 +662,8 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
         if not (d / "sweep.json").exists():
             return ClaimResult(claim, budget, [], "not run", f"no sweep {d.name}")
     loaded = [[r for r in load_sweep(d).runs if r.status == "done" and _matches(r.cell, claim.where)] for d in dirs]
+    if not any(loaded):  # a sweep started, none of its runs finished yet: nothing to judge
+        return ClaimResult(claim, budget, [], "not run", f"no finished run in {', '.join(d.name for d in dirs)}")
     filters = [claim.a, *claim.b]
     sources = [(claim.a, loaded[0], dirs[0].name)] + [(f, loaded[-1], dirs[-1].name) for f in claim.b]
     fixed = set(claim.where) | {k for f in filters for k in f} | ({claim.across} if claim.across else set())
