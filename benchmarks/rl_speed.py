@@ -111,6 +111,15 @@ studies paused, ``--steps 1000 --repeats 2``), two invocations:
   --batch-size 256 --update-only``): float32 21.7 ms = 0.63 of the fp32 rate, bfloat16
   13.5 ms (1.61x faster).
 
+With the bfloat16 torso as oneDNN's fused linear + ReLU and the arms in alternating order (next
+session, background studies stopped, load average 0.8; ``--steps 1000 --repeats 3``, one
+invocation): MPO float32 96.0, bfloat16 137.5, tonic 63.3, SAC 100.3 (default schedule) and 105.0
+(MPO's) env steps/s. bfloat16 / tonic 2.17x of the medians (per repeat 1.80, 2.20, 2.01, median
+2.01x); bfloat16 / SAC 1.37x and 1.31x (per-repeat medians 1.28x, 1.28x); float32 / tonic 1.52x
+(per repeat 1.26, 1.55, 1.45), float32 / SAC 0.96x and 0.91x. The update, interleaved: float32
+11.00 ms, 0.53 of the fp32 matmul rate (111.9 GFLOP/s); bfloat16 7.04 ms (1.56x faster), 0.76 of
+the fp32 rate (slices 0.53-1.14; the bf16 loop reads 543 GFLOP/s).
+
 Not reached with float32: the update at >= 60 % of the matmul rate (only arm-geometry runs touch it).
 ``torch.profiler`` over 40 updates at batch 100, self CPU per update: before 12.3 ms, of which
 ``addmm`` 6.0, ``mm`` 1.6, ``copy_`` 0.8, ``Optimizer.step``'s Python 0.7 (+ 0.15 in the fused
