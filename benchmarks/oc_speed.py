@@ -118,6 +118,11 @@ background RL study paused by SIGSTOP, load average from the paused processes on
 Best costs 142.45 / 171.38 in every run. Three of four runs are under 30 s, and every one is at
 most 1.5x torque; the machine's own speed moves by about 15 % between runs (the torque run
 alone: 18.5-21.4 s), which is the spread of the muscle runs too.
+
+A later session (no OC code changed since), once, right after its RL study stopped (load average
+0.8): muscle 42.0 s, torque 26.2 s, 1.60x, best costs 142.45 / 171.38. The torque run alone was
+1.2-1.4x slower than in the runs above, so the machine was; but the muscle run lost more (1.60x
+against 1.40-1.45x), and neither target held in that run.
 """
 
 from __future__ import annotations
