@@ -129,13 +129,14 @@ def plan(out: str | Path, budget: str, specs: list[str]) -> list[SpecPlan]:
     check_budget(budget)
     out = Path(out)
     finished = _finished(out)
+    every_source = finished_runs(out)  # read once; each spec adopts from the other sweeps only
     planned: set = set()  # the trainings (or runs) counted as computed by an earlier run
     plans = []
     for name in specs:
         spec = load_spec(name)
         runs = spec.expand(budget=budget)
         sweep_dir = out / spec.sweep_name(budget=budget)
-        sources = finished_runs(out, exclude=sweep_dir)
+        sources = [s for s in every_source if s.dir.parent.name != sweep_dir.name]
         row = SpecPlan(name, sweep_dir.name)
         for run, st in zip(runs, sweep_statuses(runs, sweep_dir), strict=True):
             state = _state(st, run.record(), sources, planned)

@@ -138,11 +138,12 @@ def evaluate_run(
     steps: int | None = None,
     which: str = "last",
 ) -> list[Rollouts]:
-    """A trained run's policy (``which``: ``"last"`` or ``"best"``, :func:`policy_choice`) on
-    the fixed goals, without a load and with each of ``loads``."""
+    """A trained run's policy (``which``: ``"last"`` or ``"best"``; a caller that wants the
+    fallback of a run without a best policy passes :func:`policy_choice`'s answer) on the fixed
+    goals, without a load and with each of ``loads``."""
     from myomorph.rl.play import load_policy
 
-    policy = load_policy(train_dir, policy_choice(train_dir, which)["policy"])
+    policy = load_policy(train_dir, which)
     env_id, env_kwargs = policy.settings["env"], policy.settings["env_kwargs"]
     goals = fixed_goals(n_goals, goal_seed)
     return [run_goals(policy, env_id, env_kwargs, goals, load, steps) for load in [None, *loads]]
