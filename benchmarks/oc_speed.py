@@ -1,6 +1,6 @@
 """Speed of open-loop optimal control: one full CMA-ES run on the Hill arm and on the torque arm.
 
-    python benchmarks/oc_speed.py [--generations 100] [--workers 2] [--before]
+    python benchmarks/oc_speed.py [--generations 100] [--workers 2] [--repeats 1] [--before]
 
 For each morphology on ArmHill smooth point-reaching (0.9 s, c = 0.3 s, population 36): the wall
 time of the CMA-ES run with the batched simulator myomorph picks (``make_simulator``:
@@ -11,7 +11,10 @@ another) measured on one generation in the same run, with the speed-up. ``--befo
 Hill arm's previous simulator (the Python loop of ``HillBatch`` in a process pool) as a third
 run. The runs go generation by generation in turn (``cmaes.step`` on each one's own state, the
 same results as ``cmaes.optimize``), so that load on a shared machine hits them alike; a run's
-wall time is the sum of its generations'. Targets (issue 4, issue 13): the Hill arm's full run
+wall time is the sum of its generations'. ``--repeats N`` runs the whole comparison N times from
+the same seed (the same best costs each time, checked) and reports the median wall times, with
+each repeat's times and muscle / torque ratio, since one run on a shared machine moves by 15 % or
+more. Targets (issue 4, issue 13): the Hill arm's full run
 under 30 s on a 2-core machine, at most 1.5x the torque run.
 
 Measured (issue 13) on the shared 2-core machine while the lead's study processes ran (load
@@ -142,13 +145,27 @@ from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem
 
 
+def run_once(problems: dict, args: argparse.Namespace) -> dict:
+    """One CMA-ES run per morphology from seed 1, generation by generation in turn; the states."""
+    states = {
+        name: cmaes.start(p.dim, OCConfig.x0, OCConfig.sigma, args.popsize, seed=1) for name, p in problems.items()
+    }
+    for _ in range(args.generations):
+        for name, problem in problems.items():
+            cmaes.step(states[name], problem)
+    return states
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--generations", type=int, default=100)
     parser.add_argument("--popsize", type=int, default=36)
     parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
+    parser.add_argument("--repeats", type=int, default=1, help="whole runs of every arm; medians reported")
     parser.add_argument("--before", action="store_true", help="also run the previous Hill simulator")
     args = parser.parse_args()
+    if args.repeats < 1 or args.generations < 1:
+        parser.error("--repeats and --generations must be at least 1")
     print(
         f"oc_speed: ArmHillSmoothReach, {args.popsize} x {args.generations}, 0.9 s, c = 0.3 s; "
         f"mujoco {mujoco.__version__}, {platform.machine()}; load average {os.getloadavg()[0]:.1f} "
@@ -157,7 +174,7 @@ def main() -> None:
     runs = {"muscle": "muscle", "torque": "torque"}
     if args.before:
         runs = {"muscle": "muscle", "muscle (before)": "muscle", "torque": "torque"}
-    problems, states = {}, {}
+    problems = {}
     for name, morph in runs.items():
         env_args = {"task": "ArmHillSmoothReach", "morphology": morph}
         problems[name] = ControlProblem(env_args, duration=0.9, c=0.3, workers=args.workers)
@@ -165,19 +182,31 @@ def main() -> None:
             problems[name].close()
             problems[name].simulator = ProcessPoolBatch(env_args, problems[name].seed, args.workers, compiled=False)
         problems[name].simulator.simulate(problems[name].param.controls(np.full((2, problems[name].dim), 0.5)))
-        states[name] = cmaes.start(problems[name].dim, OCConfig.x0, OCConfig.sigma, args.popsize, seed=1)
-    for _ in range(args.generations):
-        for name in runs:
-            cmaes.step(states[name], problems[name])
+    walls: dict[str, list[float]] = {name: [] for name in runs}
+    for repeat in range(args.repeats):
+        states = run_once(problems, args)
+        for name, state in states.items():
+            walls[name].append(state.wall_time)
+        if args.repeats > 1:
+            print(
+                f"repeat {repeat + 1}: "
+                + ", ".join(f"{name} {state.wall_time:.1f} s" for name, state in states.items())
+                + f"; muscle / torque {states['muscle'].wall_time / states['torque'].wall_time:.2f}"
+                + f"; load average {os.getloadavg()[0]:.1f}"
+            )
+        if repeat == 0:
+            first = {name: state.best_cost for name, state in states.items()}
+        elif any(state.best_cost != first[name] for name, state in states.items()):
+            raise SystemExit(f"repeat {repeat + 1} found other best costs than repeat 1: not deterministic")
+    median = {name: float(np.median(times)) for name, times in walls.items()}
     print(
         f"{'morphology':16s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
         f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s} {'vs torque':>10s}"
     )
-    walls = {name: state.wall_time for name, state in states.items()}
     for name, state in states.items():
         problem = problems[name]
         steps_per_rollout = problem.param.steps * problem.env.frame_skip
-        rate = state.evaluations / walls[name]
+        rate = state.evaluations / median[name]
         naive = EnvLoop(make_env(**problem.env_args), seed=0)
         x = np.random.default_rng(0).uniform(0, 1, size=(args.popsize, problem.dim))
         start = time.perf_counter()
@@ -185,8 +214,14 @@ def main() -> None:
         naive_rate = args.popsize / (time.perf_counter() - start)
         problem.close()
         print(
-            f"{name:16s} {walls[name]:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
-            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f} {walls[name] / walls['torque']:10.2f}"
+            f"{name:16s} {median[name]:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
+            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f} {median[name] / median['torque']:10.2f}"
+        )
+    if args.repeats > 1:
+        ratios = [m / t for m, t in zip(walls["muscle"], walls["torque"])]
+        print(
+            f"wall times are medians of {args.repeats} repeats (the same best costs in each); muscle / torque "
+            f"per repeat: {', '.join(f'{r:.2f}' for r in ratios)}, median {float(np.median(ratios)):.2f}"
         )
 
 
