@@ -3,11 +3,14 @@ or of the same training, from another sweep of the output root (myomorph.experim
 
 import json
 
+import numpy as np
+
 import pytest
 
 from myomorph.experiments import LEARNERS, load_spec, run_spec
 from myomorph.experiments.learners import learner
-from myomorph.experiments.reuse import adopt, finished_runs, run_key, training_key
+from myomorph.envs import TASKS, env_defaults, make_env
+from myomorph.experiments.reuse import adopt, finished_runs, run_key, training_key, without_env_defaults
 from myomorph.experiments.store import read_events
 
 TRAININGS = []  # (seed, steps) of every training the test learner computed
@@ -145,6 +148,65 @@ def test_the_30_nm_actuator_sweep_trains_only_the_low_pass_actuators_anew():
         if training_key(r.learner, r.seed, r.config) not in trained
     )
     assert new == [("lowpass-fast", 1), ("lowpass-fast", 2), ("lowpass-slow", 1), ("lowpass-slow", 2)]
+
+
+def test_the_time_step_ablations_5_ms_cell_is_fig3s_precise_run_and_its_1_ms_cell_is_new():
+    """ArmMuJoCo's own time step spelled out in env_kwargs is the same computation as leaving it
+    out (Suppl. Fig. 21's 5 ms cell at the medium budget is Fig. 3's precise runs)."""
+    precise = {
+        (r.config["morphology"], r.seed): run_key(r.learner, r.seed, r.config)
+        for r in load_spec("fig3_rl_reaching").expand(budget="medium")
+        if r.config["task"] == "ArmReachPrecise"
+    }
+    same, new = [], []
+    for r in load_spec("timestep_ablation").expand(budget="medium"):
+        twin = precise[r.config["morphology"], r.seed]
+        (same if run_key(r.learner, r.seed, r.config) == twin else new).append(r.config["env_kwargs"]["timestep"])
+    assert same == [0.005] * 4 and new == [0.001] * 4
+
+
+def test_env_kwargs_that_spell_out_the_env_defaults_count_as_absent():
+    base = {"task": "ArmReachPrecise", "morphology": "torque", "env_kwargs": None}
+    spelled = {**base, "env_kwargs": {"timestep": 0.005, "frame_skip": 2}}
+    assert without_env_defaults(spelled) == base
+    assert without_env_defaults({**base, "env_kwargs": {}}) == base
+    assert without_env_defaults({**base, "env_kwargs": {"timestep": 0.005, "frame_skip": 10}}) == {
+        **base,
+        "env_kwargs": {"frame_skip": 10},
+    }
+    morph = {"morphology_kwargs": {"gear": 2.0}}
+    assert without_env_defaults({**base, "env_kwargs": {**morph, "frame_skip": 2}}) == {**base, "env_kwargs": morph}
+    # ArmHill's own step is 1 ms: 5 ms there is not a default
+    hill = {"task": "ArmHillSmoothReach", "env_kwargs": {"timestep": 0.005, "frame_skip": 2}}
+    assert without_env_defaults(hill) == hill
+    assert without_env_defaults({"env_kwargs": {"timestep": 0.005}}) == {"env_kwargs": {"timestep": 0.005}}
+
+
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_env_defaults_are_what_an_env_built_without_them_uses(task):
+    """The independent check of treating spelled-out defaults as absent: the built env's step
+    and frame skip are env_defaults', and spelling them out builds the same model."""
+    morphology = TASKS[task].morphologies[0]
+    plain = make_env(task, morphology)
+    defaults = env_defaults(task)
+    assert plain.model.opt.timestep == defaults["timestep"] and plain.frame_skip == defaults["frame_skip"]
+    spelled = make_env(task, morphology, **defaults)
+    assert spelled.frame_skip == plain.frame_skip
+    for name in ("opt.timestep", "opt.integrator", "nq", "nu", "na"):
+        obj_a, obj_b = plain.model, spelled.model
+        for part in name.split("."):
+            obj_a, obj_b = getattr(obj_a, part), getattr(obj_b, part)
+        assert obj_a == obj_b, name
+
+
+def test_spelled_out_env_defaults_give_the_same_trajectory():
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(50, 4))
+    out = []
+    for kwargs in ({}, env_defaults("ArmReachPrecise")):
+        env = make_env("ArmReachPrecise", "muscle", **kwargs)
+        env.reset(seed=3)
+        out.append(np.array([env.step(a)[0] for a in actions]))
+    np.testing.assert_array_equal(out[0], out[1])
 
 
 def test_an_adoption_killed_half_way_leaves_the_run_as_it_was(tmp_path, test_learner):

@@ -2,7 +2,16 @@
 
 from myomorph.envs.base import MorphologyEnv
 from myomorph.envs.domain import Domain, TaskEntry
-from myomorph.envs.registry import TASKS, agent_preset, env_id, list_envs, make, make_env, register_all
+from myomorph.envs.registry import (
+    TASKS,
+    agent_preset,
+    env_defaults,
+    env_id,
+    list_envs,
+    make,
+    make_env,
+    register_all,
+)
 
 __all__ = [
     "Domain",
@@ -10,6 +19,7 @@ __all__ = [
     "TASKS",
     "TaskEntry",
     "agent_preset",
+    "env_defaults",
     "env_id",
     "list_envs",
     "make",

@@ -7,9 +7,11 @@ forever (a change is -v1).
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import gymnasium as gym
+import mujoco
 
 from myomorph.envs.base import MorphologyEnv
 from myomorph.envs.domain import TaskEntry
@@ -96,6 +98,21 @@ def register_all() -> None:
 def list_envs() -> list[str]:
     """All registered myomorph env ids, sorted."""
     return sorted(env_id(t, m) for t, e in TASKS.items() for m in e.morphologies)
+
+
+@functools.cache
+def env_defaults(task: str) -> dict[str, Any]:
+    """What :func:`make_env` uses for ``timestep`` and ``frame_skip`` when they are not given:
+    the time step of the task's body MJCF and the body's frame skip.
+
+    Raises:
+        ValueError: on an unknown task.
+    """
+    try:
+        body = TASKS[task].body()
+    except KeyError:
+        raise ValueError(f"unknown task {task!r}; known: {sorted(TASKS)}") from None
+    return {"timestep": mujoco.MjSpec.from_file(str(body.xml_path)).option.timestep, "frame_skip": body.frame_skip}
 
 
 def make(env_id_: str, **kwargs) -> gym.Env:

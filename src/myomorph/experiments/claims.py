@@ -121,6 +121,9 @@ class Claim:
 M, T = {"morphology": "muscle"}, {"morphology": "torque"}
 SMOOTH, BALL = {"task": "ArmHillSmoothReach"}, {"task": "ArmHillBallHit"}
 ABLATED = ("muscle", "muscle-no-fl", "muscle-const-r", "muscle-no-actdyn")  # the muscle variants
+#: The physics steps of the time-step ablation (timestep_ablation's env_kwargs cells): ArmMuJoCo's
+#: own 5 ms, and 1 ms with the frame skip that keeps the 0.01 s control step.
+STEP_5MS, STEP_1MS = {"timestep": 0.005, "frame_skip": 2}, {"timestep": 0.001, "frame_skip": 10}
 
 #: The arm's claims (issue 9); the Biped and FullBody issues add theirs.
 ARM_CLAIMS: tuple[Claim, ...] = (
@@ -323,14 +326,37 @@ ARM_CLAIMS: tuple[Claim, ...] = (
             (120.0, 10.0, "kp_max 120, kd_max 10", "both joints"),
         )
     ),
+    # Suppl. Fig. 21: at the 1 ms physics step (the 0.01 s control step kept) the muscle arm
+    # learns as at 5 ms and keeps its advantage, while the torque arm learns worse.
     Claim(
-        "Time-step ablation (RL): the muscle arm keeps its advantage at the 5 ms physics step",
+        "Time-step ablation (RL): at the 1 ms physics step the muscle arm keeps its advantage over torque",
         "timestep_ablation",
         "less",
         M,
         (T,),
         metric="test_return_mean",
-        where={"env_kwargs": {"timestep": 0.005, "frame_skip": 2}},
+        where={"env_kwargs": STEP_1MS},
+        higher_is_better=True,
+        rl=True,
+    ),
+    Claim(
+        "Time-step ablation (RL): the muscle arm learns as well at the 1 ms physics step as at 5 ms "
+        "(final test return similar or higher)",
+        "timestep_ablation",
+        "not_worse",
+        {**M, "env_kwargs": STEP_1MS},
+        ({**M, "env_kwargs": STEP_5MS},),
+        metric="test_return_mean",
+        higher_is_better=True,
+        rl=True,
+    ),
+    Claim(
+        "Time-step ablation (RL): the torque arm learns worse at the 1 ms physics step than at 5 ms",
+        "timestep_ablation",
+        "less",
+        {**T, "env_kwargs": STEP_5MS},
+        ({**T, "env_kwargs": STEP_1MS},),
+        metric="test_return_mean",
         higher_is_better=True,
         rl=True,
     ),

@@ -7,13 +7,20 @@ yet, it looks for a finished run of the same computation among the other sweeps 
 root (``OUT/*/<run>``) and adopts it:
 
 * **the same run** (the same learner function, seed and resolved config; the run id's hash
-  is then the same too): every file is copied and the run is done;
+  is then the same too, except where one config spells out an env default the other leaves
+  out, below): every file is copied and the run is done;
 * **the same training** (the learner declares ``evaluation_keys`` and ``trains_as`` with
   :func:`~myomorph.experiments.learners.learner`, and the two configs differ only in those
   keys): the learner's ``training_files`` (checkpoint, metrics, policy) are copied, and the
   run then resumes from the finished training's checkpoint, which leaves only the evaluation
   to compute. Resuming is exact (the trainer's checkpoints are), so the result is the one a
   run from scratch would give.
+
+An ``env_kwargs`` entry that only spells out the env's own default (``timestep`` equal to the
+body's MJCF time step, ``frame_skip`` equal to the body's: :func:`myomorph.envs.env_defaults`) builds the very
+same env, so for adoption it counts as absent (:func:`without_env_defaults`): the time-step
+ablation's 5 ms cell is Fig. 3's precise-reaching run (tested bit-identical). Run ids still hash
+the config as written.
 
 Only a source whose run id still matches its record under today's body defaults is adopted: the
 id hashes the defaults a body's domain adds (a torque limit, a gain range), so a run computed
@@ -66,13 +73,33 @@ def _where(fn) -> str:
     return f"{fn.__module__}:{fn.__qualname__}"
 
 
+def without_env_defaults(config: dict) -> dict:
+    """``config`` with the ``env_kwargs`` entries that equal the env's own defaults left out,
+    and ``env_kwargs`` None (the learners' default: no keyword arguments) when nothing else is
+    left: the env is the same either way. Only ``timestep`` and ``frame_skip`` of a registered
+    task are compared; a config of no registered task is returned as it is."""
+    from myomorph.envs import TASKS, env_defaults
+
+    kwargs, task = config.get("env_kwargs"), config.get("task")
+    if not isinstance(kwargs, dict) or not isinstance(task, str) or task not in TASKS:
+        return config
+    defaults = env_defaults(task)
+    kept = {k: v for k, v in kwargs.items() if not (k in defaults and _same_number(v, defaults[k]))}
+    return {**config, "env_kwargs": kept or None}
+
+
+def _same_number(value, default) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and float(value) == float(default)
+
+
 def run_key(learner: str, seed: int, config: dict) -> tuple | None:
-    """What makes two runs the same computation: the learner function, seed and config."""
+    """What makes two runs the same computation: the learner function, seed and config (env
+    defaults spelled out or not, :func:`without_env_defaults`)."""
     try:
         fn = get_learner(learner)
     except LearnerError:
         return None
-    return (_where(fn), int(seed), canonical_json(config))
+    return (_where(fn), int(seed), canonical_json(without_env_defaults(config)))
 
 
 def training_key(learner: str, seed: int, config: dict) -> tuple | None:
@@ -87,7 +114,8 @@ def training_key(learner: str, seed: int, config: dict) -> tuple | None:
     except LearnerError:
         return None
     drop = set(getattr(fn, "evaluation_keys", ()))
-    return (_where(trainer), int(seed), canonical_json({k: v for k, v in config.items() if k not in drop}))
+    kept = {k: v for k, v in without_env_defaults(config).items() if k not in drop}
+    return (_where(trainer), int(seed), canonical_json(kept))
 
 
 def is_current(record: dict) -> bool:
