@@ -66,6 +66,10 @@ def test_verdicts_follow_the_intervals():
     assert verdict("not_worse", high, [low]) == "not reproduced"
     assert verdict("worst", high, [low, _g([1.2, 1.3, 1.1, 1.0])]) == "reproduced"
     assert verdict("worst", low, [high]) == "not reproduced"
+    assert verdict("best", low, [high, _g([1.2, 1.3, 1.4, 1.5])]) == "reproduced"
+    assert verdict("best", high, [low]) == "not reproduced"
+    assert verdict("best", low, [high, overlap]).startswith("inconclusive")
+    assert verdict("best", high, [low, _g([1.2, 1.3, 1.4, 1.5])], higher_is_better=True) == "reproduced"
     assert verdict("less", _g([1.0]), [high]) == "inconclusive (n = 1)"
     assert verdict("at_most_zero", _g([-1.0, 0.0]), [_g([-3.0])]) == "reproduced"
     assert verdict("at_most_zero", _g([-1.0, 0.5]), [_g([-3.0])]) == "not reproduced"
@@ -520,8 +524,9 @@ def test_the_robustness_claims_name_conditions_their_spec_evaluates():
     from myomorph.rl.robustness import condition_name
 
     for c in (c for c in CLAIMS if "robustness/" in c.metric + (c.minus or "")):
-        for budget in ("quick", "medium", "paper"):
-            for run in load_spec(c.spec).expand(budget=budget):
+        specs = [c.spec] + ([c.b_sweep.format(suffix="")] if c.b_sweep else [])
+        for budget, spec in itertools.product(("quick", "medium", "paper"), specs):
+            for run in load_spec(spec).expand(budget=budget):
                 names = {condition_name(None)} | {condition_name(load) for load in run.config["robustness"]}
                 for path in (c.metric, c.minus):
                     if path and path.startswith("robustness/"):
@@ -596,3 +601,24 @@ def test_a_sweep_without_finished_runs_is_not_run(tmp_path):
     claim = Claim("x", "rl", "less", {"morphology": "muscle"}, ({"morphology": "torque"},), rl=True)
     res = evaluate(claim, sweep, "medium")
     assert res.verdict == "not run" and "no finished run in rl" in res.note
+
+
+def test_a_b_group_of_another_sweep_is_named_and_judged_on_its_own_runs(tmp_path):
+    """The 60 N m row compares torque at 30 N m (A, actuators_30nm) with torque at 60 N m (B,
+    the actuators_60nm sweep): the B label names its sweep, and "solved" is each group's own:
+    the 30 N m sweep's torque runs solving does not make the 60 N m group solved."""
+    (claim,) = [c for c in CLAIMS if c.claim.startswith("Torque limit (RL")]
+
+    def sweep(name, returns, final):
+        runs = [({"morphology": "torque"}, s, {"test_return_mean": r}) for s, r in zip((1, 2, 3), returns)]
+        metrics = [{"updates": [10.0, 20.0], "test_final_distance_mean": [0.5, final]} for _ in runs]
+        _fake_sweep(tmp_path, name, runs, metrics=metrics)
+
+    sweep("actuators_30nm-medium", [-1500.0, -1510.0, -1505.0], 0.01)
+    sweep("actuators_60nm-medium", [-1900.0, -1950.0, -1925.0], 0.30)
+    res = evaluate(claim, tmp_path / "actuators_30nm-medium", "medium")
+    assert [g.label for g in res.groups] == ["torque", "torque (actuators_60nm-medium)"]
+    assert res.verdict == "inconclusive (budget)" and "torque yes, torque (actuators_60nm-medium) no" in res.note
+    (tmp_path / "actuators_60nm-medium").rename(tmp_path / "old")
+    sweep("actuators_60nm-medium", [-1900.0, -1950.0, -1925.0], 0.015)
+    assert evaluate(claim, tmp_path / "actuators_30nm-medium", "medium").verdict == "reproduced"

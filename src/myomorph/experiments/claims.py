@@ -14,6 +14,8 @@ numbers only (lower is better unless ``higher_is_better``):
   the axis's values is the score, compared as ``less``;
 * ``worst``: A is the worst of A and the groups B: reproduced if A's CI lies on the worse side of
   every other group's, not reproduced if some group's lies on A's worse side, else inconclusive;
+* ``best``: A is the best of A and the groups B: reproduced if A's CI lies on the better side of
+  every other group's, not reproduced if some group's lies on A's better side, else inconclusive;
 * ``below_zero``: in every group (A and each B) the metric is negative: reproduced if every CI
   lies below 0, not reproduced if some CI lies above 0, else inconclusive;
 * ``at_most_zero``: in every group every run's metric is <= 0 (up to 1e-9 relative): a property
@@ -72,7 +74,7 @@ from myomorph.report.rl_solve import SOLVED_DISTANCE
 from myomorph.report.stats import iqm, stratified_bootstrap_ci
 from myomorph.studies import hopping_fmax
 
-KINDS = ("less", "not_worse", "spread_less", "worst", "below_zero", "at_most_zero", "some_better")
+KINDS = ("less", "not_worse", "spread_less", "worst", "best", "below_zero", "at_most_zero", "some_better")
 SCORES = ("final", "late_best", "curve_mean", "area")
 #: significance level of the ``some_better`` test (one-sided)
 TOP_RUNS_ALPHA = 0.05
@@ -124,6 +126,9 @@ ABLATED = ("muscle", "muscle-no-fl", "muscle-const-r", "muscle-no-actdyn")  # th
 #: The physics steps of the time-step ablation (timestep_ablation's env_kwargs cells): ArmMuJoCo's
 #: own 5 ms, and 1 ms with the frame skip that keeps the 0.01 s control step.
 STEP_5MS, STEP_1MS = {"timestep": 0.005, "frame_skip": 2}, {"timestep": 0.001, "frame_skip": 10}
+PD = {"morphology": "pd"}
+#: The actuators the muscle is compared with in the supplementary chaotic-load sweeps.
+OTHER_ACTUATORS = (T, PD, {"morphology": "lowpass-fast"}, {"morphology": "lowpass-slow"})
 
 #: The arm's claims (issue 9); the Biped and FullBody issues add theirs.
 ARM_CLAIMS: tuple[Claim, ...] = (
@@ -284,6 +289,74 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         minus="robustness/none/return_mean",
         higher_is_better=True,
         rl=True,
+    ),
+    # Fig. 4 right: "PD-control does not yield an advantage over torque actuators with RL"; and,
+    # for RL as for OC, "the muscle actuator outperforms all baselines".
+    Claim(
+        "PD (RL, Fig. 4 right): PD control brings no advantage over torque in precise reaching "
+        "(torque's final test return similar or higher)",
+        "fig4_pd_rl",
+        "not_worse",
+        T,
+        (PD,),
+        metric="test_return_mean",
+        higher_is_better=True,
+        rl=True,
+    ),
+    Claim(
+        "PD (RL, Fig. 4 right): the muscle arm outperforms torque and PD in precise reaching (final test return)",
+        "fig4_pd_rl",
+        "best",
+        M,
+        (T, PD),
+        metric="test_return_mean",
+        higher_is_better=True,
+        rl=True,
+    ),
+    # Suppl. Fig. 18 and 19: every actuator's policy under chaotic loads of several masses (a
+    # ball on a 0.6 m cable, 10 fixed goals): "the muscle actuator is more robust for all
+    # considered masses". The 60 N m sweep has no muscle (the muscle is not torque-limited):
+    # its rows compare the muscle of the 30 N m sweep at the masses both sweeps evaluate.
+    *(
+        Claim(
+            f"Chaotic loads (RL, Suppl. Fig. 18, tau_max 30 N m): with a {mass} kg ball the muscle "
+            "policy's return is the highest of all actuators (10 fixed goals)",
+            "actuators_30nm",
+            "best",
+            M,
+            OTHER_ACTUATORS,
+            metric=f"robustness/chaotic {mass} kg/return_mean",
+            higher_is_better=True,
+            rl=True,
+        )
+        for mass in (0.5, 1.0, 1.5, 2.0)
+    ),
+    *(
+        Claim(
+            f"Chaotic loads (RL, Suppl. Fig. 19): with a {mass} kg ball the muscle policy's return is "
+            "higher than every actuator's at tau_max 60 N m (10 fixed goals)",
+            "actuators_30nm",
+            "best",
+            M,
+            OTHER_ACTUATORS,
+            metric=f"robustness/chaotic {mass} kg/return_mean",
+            higher_is_better=True,
+            rl=True,
+            b_sweep="actuators_60nm{suffix}",
+        )
+        for mass in (1.0, 2.0)
+    ),
+    Claim(
+        "Torque limit (RL, Suppl. Fig. 17 vs 18): the torque arm learns worse with tau_max 60 N m "
+        "than with 30 N m (final test return)",
+        "actuators_30nm",
+        "less",
+        T,
+        (T,),
+        metric="test_return_mean",
+        higher_is_better=True,
+        rl=True,
+        b_sweep="actuators_60nm{suffix}",
     ),
     Claim(
         "Ablation (OC, c = 0.3 s): removing force-velocity hurts most",
@@ -664,6 +737,12 @@ def verdict(kind: str, a: Group, others: list[Group], higher_is_better: bool = F
         if any(_better(a, o, higher_is_better) for o in others):
             return "not reproduced"
         return "inconclusive (CIs overlap)"
+    if kind == "best":
+        if all(_better(a, o, higher_is_better) for o in others):
+            return "reproduced"
+        if any(_better(o, a, higher_is_better) for o in others):
+            return "not reproduced"
+        return "inconclusive (CIs overlap)"
     raise ValueError(f"unknown claim kind {kind!r}")
 
 
@@ -694,9 +773,11 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
     sources = [(claim.a, loaded[0], dirs[0].name)] + [(f, loaded[-1], dirs[-1].name) for f in claim.b]
     fixed = set(claim.where) | {k for f in filters for k in f} | ({claim.across} if claim.across else set())
     groups = []
-    for filt, runs, sweep_name in sources:
+    for i, (filt, runs, sweep_name) in enumerate(sources):
         members = [r for r in runs if _matches(r.cell, filt)]
         label = _label(filt) if filt or not claim.b_sweep else sweep_name
+        if claim.b_sweep and filt and i > 0:  # a B group of the other sweep: say which
+            label = f"{label} ({sweep_name})"
         if claim.kind == "spread_less":
             values = sorted({repr(r.cell.get(claim.across)) for r in members})
             by_seed: dict[tuple, list[float]] = {}
@@ -734,25 +815,28 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
             f"{k} of {a.n} {a.label} runs beat every {b.label} run, p = {p:.3g} under exchangeable labels"
         )
     if claim.rl:
-        runs = [r for rs in loaded for r in rs]
-        solved, updates = _rl_progress(runs, filters, claim.solved_distance)
+        solved, updates = _rl_progress(
+            [(filt, [r for r in runs if _matches(r.cell, filt)]) for filt, runs, _name in sources],
+            claim.solved_distance,
+        )
         cm = f"{claim.solved_distance * 100:g} cm"
         note = f"solved (a run's final hand-goal distance < {cm}): " + ", ".join(
             f"{g.label} {'yes' if ok else 'no'}" for g, ok in zip(groups, solved, strict=True)
         )
         note += "; updates per run: " + (", ".join(str(u) for u in updates) or "none")
-        if not all(solved):
+        if not all(solved) and all(g.n for g in groups):  # (an empty group: the verdict says n = 0)
             return ClaimResult(claim, budget, groups, "inconclusive (budget)", note)
     result = verdict(claim.kind, groups[0], groups[1:], claim.higher_is_better)
     return ClaimResult(claim, budget, groups, result, note)
 
 
-def _rl_progress(runs, filters, solved_distance: float) -> tuple[list[bool], list[int]]:
-    """Whether each compared group has a run that solved the task, and the runs' updates."""
+def _rl_progress(groups, solved_distance: float) -> tuple[list[bool], list[int]]:
+    """Whether each compared group (``(filter, its runs)``, the runs of its own sweep) has a run
+    that solved the task, and the runs' updates."""
     updates, solved = [], []
-    for filt in filters:
+    for _filt, members in groups:
         ok = False
-        for r in (r for r in runs if _matches(r.cell, filt)):
+        for r in members:
             col = r.column("updates")
             if col is not None and np.isfinite(col).any():
                 updates.append(int(col[np.isfinite(col)][-1]))
