@@ -127,6 +127,8 @@ ABLATED = ("muscle", "muscle-no-fl", "muscle-const-r", "muscle-no-actdyn")  # th
 #: own 5 ms, and 1 ms with the frame skip that keeps the 0.01 s control step.
 STEP_5MS, STEP_1MS = {"timestep": 0.005, "frame_skip": 2}, {"timestep": 0.001, "frame_skip": 10}
 PD = {"morphology": "pd"}
+#: An RL row on the final test return (higher is better; "solved" checked, ``rl=True``).
+RL_RETURN = {"metric": "test_return_mean", "higher_is_better": True, "rl": True}
 #: The actuators the muscle is compared with in the supplementary chaotic-load sweeps.
 OTHER_ACTUATORS = (T, PD, {"morphology": "lowpass-fast"}, {"morphology": "lowpass-slow"})
 
@@ -198,10 +200,8 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "less",
         M,
         (T,),
-        metric="test_return_mean",
         where={"task": "ArmReachPrecise"},
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
     ),
     Claim(
         "Precise reaching (RL): the muscle arm is more data-efficient (higher area under the test "
@@ -210,10 +210,8 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "less",
         M,
         (T,),
-        metric="test_return_mean",
         where={"task": "ArmReachPrecise"},
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
         score="curve_mean",
     ),
     Claim(
@@ -222,10 +220,8 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "not_worse",
         T,
         (M,),
-        metric="test_return_mean",
         where={"task": "ArmReachFast"},
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
     ),
     Claim(
         "Ball serve (OC, c = 0.3 s): the torque arm is similar or better",
@@ -299,9 +295,7 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "not_worse",
         T,
         (PD,),
-        metric="test_return_mean",
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
     ),
     Claim(
         "PD (RL, Fig. 4 right): the muscle arm outperforms torque and PD in precise reaching (final test return)",
@@ -309,9 +303,7 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "best",
         M,
         (T, PD),
-        metric="test_return_mean",
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
     ),
     # Suppl. Fig. 18 and 19: every actuator's policy under chaotic loads of several masses (a
     # ball on a 0.6 m cable, 10 fixed goals): "the muscle actuator is more robust for all
@@ -319,8 +311,7 @@ ARM_CLAIMS: tuple[Claim, ...] = (
     # its rows compare the muscle of the 30 N m sweep at the masses both sweeps evaluate.
     *(
         Claim(
-            f"Chaotic loads (RL, Suppl. Fig. 18, tau_max 30 N m): with a {mass} kg ball the muscle "
-            "policy's return is the highest of all actuators (10 fixed goals)",
+            text,
             "actuators_30nm",
             "best",
             M,
@@ -328,23 +319,28 @@ ARM_CLAIMS: tuple[Claim, ...] = (
             metric=f"robustness/chaotic {mass} kg/return_mean",
             higher_is_better=True,
             rl=True,
+            b_sweep=b_sweep,
         )
-        for mass in (0.5, 1.0, 1.5, 2.0)
-    ),
-    *(
-        Claim(
-            f"Chaotic loads (RL, Suppl. Fig. 19): with a {mass} kg ball the muscle policy's return is "
-            "higher than every actuator's at tau_max 60 N m (10 fixed goals)",
-            "actuators_30nm",
-            "best",
-            M,
-            OTHER_ACTUATORS,
-            metric=f"robustness/chaotic {mass} kg/return_mean",
-            higher_is_better=True,
-            rl=True,
-            b_sweep="actuators_60nm{suffix}",
+        for text, mass, b_sweep in (
+            *(
+                (
+                    f"Chaotic loads (RL, Suppl. Fig. 18, tau_max 30 N m): with a {m} kg ball the muscle "
+                    "policy's return is the highest of all actuators (10 fixed goals)",
+                    m,
+                    None,
+                )
+                for m in (0.5, 1.0, 1.5, 2.0)
+            ),
+            *(
+                (
+                    f"Chaotic loads (RL, Suppl. Fig. 19): with a {m} kg ball the muscle policy's return is "
+                    "higher than every actuator's at tau_max 60 N m (10 fixed goals)",
+                    m,
+                    "actuators_60nm{suffix}",
+                )
+                for m in (1.0, 2.0)
+            ),
         )
-        for mass in (1.0, 2.0)
     ),
     Claim(
         "Torque limit (RL, Suppl. Fig. 17 vs 18): the torque arm learns worse with tau_max 60 N m "
@@ -353,9 +349,7 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "less",
         T,
         (T,),
-        metric="test_return_mean",
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
         b_sweep="actuators_60nm{suffix}",
     ),
     Claim(
@@ -407,10 +401,8 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "less",
         M,
         (T,),
-        metric="test_return_mean",
         where={"env_kwargs": STEP_1MS},
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
     ),
     Claim(
         "Time-step ablation (RL): the muscle arm learns as well at the 1 ms physics step as at 5 ms "
@@ -419,9 +411,7 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "not_worse",
         {**M, "env_kwargs": STEP_1MS},
         ({**M, "env_kwargs": STEP_5MS},),
-        metric="test_return_mean",
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
     ),
     Claim(
         "Time-step ablation (RL): the torque arm learns worse at the 1 ms physics step than at 5 ms",
@@ -429,9 +419,7 @@ ARM_CLAIMS: tuple[Claim, ...] = (
         "less",
         {**T, "env_kwargs": STEP_5MS},
         ({**T, "env_kwargs": STEP_1MS},),
-        metric="test_return_mean",
-        higher_is_better=True,
-        rl=True,
+        **RL_RETURN,
     ),
 )
 
@@ -731,16 +719,12 @@ def verdict(kind: str, a: Group, others: list[Group], higher_is_better: bool = F
         return "inconclusive (CIs overlap)"
     if kind == "not_worse":
         return "not reproduced" if _better(others[0], a, higher_is_better) else "reproduced"
-    if kind == "worst":
-        if all(_better(o, a, higher_is_better) for o in others):
+    if kind in ("worst", "best"):
+        # "A is the worst" is "A is the best" with better and worse swapped
+        higher = higher_is_better if kind == "best" else not higher_is_better
+        if all(_better(a, o, higher) for o in others):
             return "reproduced"
-        if any(_better(a, o, higher_is_better) for o in others):
-            return "not reproduced"
-        return "inconclusive (CIs overlap)"
-    if kind == "best":
-        if all(_better(a, o, higher_is_better) for o in others):
-            return "reproduced"
-        if any(_better(o, a, higher_is_better) for o in others):
+        if any(_better(o, a, higher) for o in others):
             return "not reproduced"
         return "inconclusive (CIs overlap)"
     raise ValueError(f"unknown claim kind {kind!r}")
