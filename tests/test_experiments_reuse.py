@@ -226,7 +226,8 @@ def test_an_adoption_killed_half_way_leaves_the_run_as_it_was(tmp_path, test_lea
     with mock.patch("myomorph.experiments.reuse.shutil.copy2", dying_copy), pytest.raises(KeyboardInterrupt):
         sweep(tmp_path, "b")
     run_dir = tmp_path / "out" / "b" / first.runs[0].run_id
-    assert not run_dir.exists()  # nothing half-copied where the runner would look
+    # nothing half-copied where the runner would look: at most the lock file adopt held
+    assert not run_dir.exists() or [p.name for p in run_dir.iterdir()] == ["lock"]
     second, lines = sweep(tmp_path, "b")  # the next invocation adopts cleanly
     assert second.ok and TRAININGS == [(1, 3), (2, 3)]
     assert not list((tmp_path / "out" / "b").glob(".*.adopting"))
@@ -308,3 +309,28 @@ def test_a_run_computed_by_a_live_process_is_not_replaced(tmp_path, test_learner
     (run_dir / "result.json").write_text("{}")  # finished meanwhile: never replaced
     with pytest.raises(FileExistsError, match="work of its own|finished meanwhile"):
         adopt(record, run_dir, source, "run", replace="partial")
+
+
+def test_a_new_run_another_runner_has_just_started_is_not_adopted_over(tmp_path, test_learner):
+    """Two runners over one root (two queues, one per core): one has just started a run (its
+    record written, its lock held, no work yet) that the other finds adoptable; the other must
+    leave it alone, not replace its directory under it."""
+    from myomorph.rundir import store
+
+    first, _ = sweep(tmp_path, "a")
+    source_dir = first.runs[0].dir
+    (source,) = [s for s in finished_runs(tmp_path / "out") if s.dir == source_dir]
+    record = json.loads((source_dir / "config.json").read_text())
+    run_dir = tmp_path / "out" / "b" / source_dir.name
+    run_dir.mkdir(parents=True)
+    (run_dir / "config.json").write_text(json.dumps({**record, "spec": "b"}))
+    lock = store.RunLock(run_dir)
+    assert lock.acquire()
+    try:
+        with pytest.raises(FileExistsError, match="being computed"):
+            adopt(record, run_dir, source, "run")
+        assert sorted(p.name for p in run_dir.iterdir()) == ["config.json", "lock"]
+    finally:
+        lock.release()
+    adopt(record, run_dir, source, "run")  # its runner gone before any work: adopted
+    assert json.loads((run_dir / "result.json").read_text()) == json.loads((source_dir / "result.json").read_text())

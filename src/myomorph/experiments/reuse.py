@@ -56,8 +56,8 @@ from .spec import body_defaults, canonical_json, run_id
 #: Files of a run directory that are the run's own bookkeeping, never copied.
 _BOOKKEEPING = (store.CONFIG, store.EVENTS, store.LOCK, store.ERROR)
 #: What a run directory may hold and still adopt: an attempt that stopped before it wrote
-#: anything but its record.
-_BEFORE_ANY_WORK = {store.CONFIG, store.EVENTS, store.VERSIONS}
+#: anything but its record (and its lock file, which stays behind).
+_BEFORE_ANY_WORK = {store.CONFIG, store.EVENTS, store.VERSIONS, store.LOCK}
 
 
 @dataclass(frozen=True)
@@ -191,26 +191,27 @@ def adopt(record: dict, run_dir: Path, source: Source, kind: str, replace: str |
 
     ``run_dir`` must be :func:`adoptable`, unless ``replace`` names the unfinished work it holds
     (``"partial"`` or ``"failed"``, its :func:`~myomorph.rundir.store.run_status`): that work is
-    then discarded, under the run's lock (a run a live process computes is refused) and never
-    when the run has finished meanwhile.
+    then discarded. Either way it happens under the run's lock: a run a live process holds
+    (another runner over the same root, which may have just started computing it) is refused,
+    and so is one that has finished meanwhile.
 
     The files are gathered in a sibling directory that then replaces ``run_dir`` in one rename,
     so an adoption that is killed half-way leaves the run as it was (and a stray
     ``.<run>.adopting`` directory, which the next adoption clears)."""
     run_dir = Path(run_dir)
-    if replace is None and not adoptable(run_dir):
-        raise FileExistsError(f"{run_dir} holds work of its own: a run is adopted only into a new directory")
     if replace not in (None, "partial", "failed"):
         raise ValueError(f"adopt: replace must be None, 'partial' or 'failed', got {replace!r}")
-    if replace is None:
-        _adopt(record, run_dir, source, kind, None)
-        return
+    if replace is None and not adoptable(run_dir):
+        raise FileExistsError(f"{run_dir} holds work of its own: a run is adopted only into a new directory")
+    run_dir.mkdir(parents=True, exist_ok=True)
     lock = store.RunLock(run_dir)
     if not lock.acquire():
-        raise FileExistsError(f"{run_dir} is being computed by another process: not replaced")
+        raise FileExistsError(f"{run_dir} is being computed by another process: not adopted")
     try:
         if store.has_result(run_dir):
             raise FileExistsError(f"{run_dir} has finished meanwhile: not replaced")
+        if replace is None and not adoptable(run_dir):  # another runner wrote to it meanwhile
+            raise FileExistsError(f"{run_dir} holds work of its own: a run is adopted only into a new directory")
         _adopt(record, run_dir, source, kind, replace)
     finally:
         lock.release()
