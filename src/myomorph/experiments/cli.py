@@ -70,8 +70,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .queues import QueueError
     from .reproduce import reproduce
 
+    if args.report_only and (args.compute_only or args.queues > 1):
+        print("error: --report-only computes nothing; it takes neither --compute-only nor --queues", file=sys.stderr)
+        return 2
     if args.plan:
         return _cmd_plan(args)
     try:
@@ -86,14 +90,23 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             publish=args.publish,
             preface=Path(args.preface).read_text() if args.preface else "",
             reuse=not args.no_reuse,
+            queues=args.queues,
+            pages=not args.compute_only,
         )
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except QueueError as exc:
+        print(
+            f"error: {exc} (the page was written from what finished; run the same command again to resume)",
+            file=sys.stderr,
+        )
+        return 1
     except KeyboardInterrupt:
         print("interrupted: run the same command again to resume", file=sys.stderr)
         return 130
-    print(page)
+    if page is not None:
+        print(page)
     return 0
 
 
@@ -176,12 +189,23 @@ def add_cli(subparsers) -> None:
     rp.add_argument("--out", default="runs", metavar="DIR", help="output root (default: runs)")
     rp.add_argument("--backend", choices=BACKENDS, default="process", help="where runs execute")
     rp.add_argument("--workers", type=int, default=None, metavar="N", help="parallel runs")
+    rp.add_argument(
+        "--queues",
+        type=int,
+        default=1,
+        metavar="N",
+        help="compute with N processes side by side, one worker each, every one taking the next run "
+        "no other holds, over all specs in order (no core waits at a spec's end); then report once",
+    )
     rp.add_argument("--address", default=None, metavar="ADDR", help="Ray cluster address")
     rp.add_argument(
         "--specs", nargs="+", default=None, metavar="SPEC", help="only these specs (default: every study spec)"
     )
     rp.add_argument(
         "--report-only", action="store_true", help="compute nothing: report the sweeps in DIR and evaluate the claims"
+    )
+    rp.add_argument(
+        "--compute-only", action="store_true", help="compute, but write no reports and no page (what each queue does)"
     )
     rp.add_argument(
         "--plan",

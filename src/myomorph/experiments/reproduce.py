@@ -29,6 +29,7 @@ from myomorph.report.load import load_sweep
 from myomorph.rundir import store
 
 from .claims import CLAIMS, Claim, claims_table, evaluate
+from .queues import QueueError, run_queues
 from .runner import SweepResult, run_spec, sweep_statuses
 from .spec import available_specs, check_budget, load_spec
 
@@ -107,8 +108,10 @@ def reproduce(
     publish: str | Path | None = None,
     preface: str = "",
     reuse: bool = True,
+    queues: int = 1,
+    pages: bool = True,
     log=None,
-) -> Path:
+) -> Path | None:
     """Run the study specs at ``budget`` into ``out``, report them, write the claims page.
 
     Args:
@@ -124,16 +127,36 @@ def reproduce(
         preface: markdown put under the page's title (what was run, what is missing).
         reuse: runs not started yet adopt finished runs (or trainings) of the other sweeps
             in ``out`` (:mod:`myomorph.experiments.reuse`), as for ``myomorph run``.
+        queues: with 2 or more, compute with that many processes side by side, each one
+            worker over every spec in order (:mod:`myomorph.experiments.queues`: no core
+            waits at a spec's end), then report once; the process backend only.
+        pages: False computes only (no reports, no page; what each queue process does).
 
     Returns:
-        The page's path, ``out/reproduce-<budget>.md``.
+        The page's path, ``out/reproduce-<budget>.md`` (None with ``pages=False``).
+
+    Raises:
+        QueueError: a queue process failed (raised after the page is written).
     """
     check_budget(budget)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    if isinstance(queues, bool) or not isinstance(queues, int) or queues < 1:
+        raise ValueError(f"queues must be a positive int, got {queues!r}")
     names = list(specs) if specs is not None else study_specs()
     status: dict[str, str] = {}
+    queue_error = None
+    if run and queues > 1:
+        if backend != "process":
+            raise ValueError(f"queues start local processes (backend 'process'), not {backend!r}: use workers")
+        for name in names:  # a bad spec is an error here, not in every queue
+            load_spec(name)
+        try:
+            run_queues(out, budget, names, queues, reuse=reuse, log=log)
+        except QueueError as exc:
+            queue_error = exc
+        run = False  # computed: what follows reports
     for name in names:
         spec = load_spec(name)
         if run:
@@ -152,7 +175,9 @@ def reproduce(
                     log=log,
                 )
             )
-    pages: dict[str, Path] = {}
+    if not pages:
+        return None
+    reports: dict[str, Path] = {}
     sweeps: dict[str, Path] = {}  # page name -> sweep directory: the studies, then their follow-ups
     for name in sorted(set(names) | {c.spec for c in claims}):
         sweeps[name] = out / load_spec(name).sweep_name(budget=budget)
@@ -163,16 +188,16 @@ def reproduce(
             if name not in status and name not in generated:  # e.g. with --report-only
                 status[name] = run_counts(load_spec(name), budget, sweep_dir)
             try:
-                pages[name] = report(sweep_dir)
+                reports[name] = report(sweep_dir)
             except (FileNotFoundError, ValueError) as exc:
                 log(f"{name}: no report ({exc})")
                 continue
             draw_study_figures(sweep_dir, log=lambda msg, name=name: log(f"{name}: {msg}"))
     results = [evaluate(c, out / load_spec(c.spec).sweep_name(budget=budget), budget) for c in claims]
-    figures = {name: sorted(pages[name].parent.glob("*.png")) for name in pages}
+    figures = {name: sorted(reports[name].parent.glob("*.png")) for name in reports}
     codes = {name: provenance(sweep_dir) for name, sweep_dir in sweeps.items()}
-    missing = sorted(set(names) - set(pages))
-    pending = sorted(g for g in generated if g not in pages)
+    missing = sorted(set(names) - set(reports))
+    pending = sorted(g for g in generated if g not in reports)
     page = out / f"reproduce-{budget}.md"
     page.write_text(
         _page(
@@ -181,7 +206,7 @@ def reproduce(
             status,
             missing=missing,
             pending=pending,
-            reports={name: str(p.relative_to(out)) for name, p in pages.items()},
+            reports={name: str(p.relative_to(out)) for name, p in reports.items()},
             figures={name: [str(f.relative_to(out)) for f in figs] for name, figs in figures.items()},
             codes=codes,
         )
@@ -190,6 +215,8 @@ def reproduce(
         _publish(
             Path(publish), budget, results, status, figures, preface, missing=missing, pending=pending, codes=codes
         )
+    if queue_error is not None:
+        raise queue_error
     return page
 
 
