@@ -119,7 +119,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(format_plan(plans, args.out, args.budget, workers=args.workers or os.cpu_count() or 1))
+    workers = args.queues if args.queues > 1 else (args.workers or os.cpu_count() or 1)
+    print(format_plan(plans, args.out, args.budget, workers=workers))
     later = sorted({f.spec for f in FOLLOW_UPS} & {p.spec for p in plans})
     if later:
         print(f"not counted: the sweeps generated once {', '.join(later)} has finished (reproduce.FOLLOW_UPS)")
@@ -211,7 +212,8 @@ def add_cli(subparsers) -> None:
         "--plan",
         action="store_true",
         help="compute nothing: per spec, the runs done, to adopt, running, interrupted, failed and not "
-        "started, and the compute time left, estimated from the finished runs (on --workers cores)",
+        "started, and the compute time left, estimated from the finished runs (on --queues, else "
+        "--workers, cores)",
     )
     rp.add_argument("--no-reuse", action="store_true", help=_NO_REUSE_HELP)
     rp.add_argument(
