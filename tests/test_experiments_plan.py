@@ -5,7 +5,8 @@ import json
 
 import pytest
 
-from myomorph.experiments import load_spec, run_spec
+from myomorph.experiments import LEARNERS, load_spec, run_spec
+from myomorph.experiments.learners import learner
 from myomorph.experiments.plan import compute_seconds, format_plan, plan
 from myomorph.rundir import store
 
@@ -104,3 +105,40 @@ def test_reproduce_plan_prints_the_table_and_computes_nothing(tmp_path, capsys):
     assert not (tmp_path / "out" / "a").exists()
     assert main(["reproduce", "--plan", "--out", str(tmp_path), "--specs", "no_such_spec"]) == 2
     assert "no_such_spec" in capsys.readouterr().err
+
+
+@learner(defaults={"steps": 2, "task": "a"})
+def _trainer(config: dict, run) -> dict:
+    """A trainer-like learner: a config with ``steps`` (and a task)."""
+    return {"steps": config["steps"]}
+
+
+TRAINER_SPEC = """
+name = "{name}"
+learner = "test-trainer"
+seeds = [1]
+[base]
+task = "{task}"
+steps = {steps}
+"""
+
+
+def test_a_trainer_of_a_new_task_is_estimated_by_analogy_per_env_step(tmp_path, monkeypatch):
+    monkeypatch.setitem(LEARNERS, "test-trainer", f"{__name__}:_trainer")
+    out = tmp_path / "out"
+    a = tmp_path / "a.toml"
+    a.write_text(TRAINER_SPEC.format(name="a", task="arm", steps=1000))
+    (done,) = run_spec(str(a), out, backend="serial", log=None).runs
+    write_events(
+        done.dir,
+        [{"event": "start", "time": 0.0, "invocation": "x"}, {"event": "done", "wall_s": 10.0, "invocation": "x"}],
+    )
+    b = tmp_path / "b.toml"
+    b.write_text(TRAINER_SPEC.format(name="b", task="biped", steps=3000))
+    (row,) = plan(out, "paper", [str(b)])
+    assert row.by_analogy == 1 and row.unknown == 0 and row.seconds_left == pytest.approx(30.0)
+    assert "(1 by analogy)" in format_plan([row], out, "paper") and "by analogy" in format_plan([row], out, "paper")
+    c = tmp_path / "c.toml"  # another schedule (another learner): no analogy
+    c.write_text(SPEC.format(name="c", seeds=[1]))
+    (other,) = plan(out, "paper", [str(c)])
+    assert other.unknown == 1 and other.by_analogy == 0

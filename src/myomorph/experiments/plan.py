@@ -10,8 +10,13 @@ The compute time of a finished run is what its ``events.jsonl`` records: the ``w
 ``resume`` (work before the last ``restart`` is not counted; an attempt killed without an event
 is not counted). A run still to compute is estimated by the median compute time of the finished
 runs most like it (:func:`estimate_seconds`); an interrupted or running one by that estimate less
-what it has spent. The figures are the wall times of the machine the runs ran on, with whatever
-ran beside them: an estimate, not a promise. Nothing is computed or written.
+what it has spent. A trainer's run (a config with ``steps``) of a task no finished run has is
+estimated *by analogy*: from the finished runs that train the same way (the same training
+learner, agent preset and agent settings) on other tasks, their seconds per env step times its
+steps. Under the released code's schedule the updates are most of a run's time and they do not
+depend on the task, but the env's own cost does: the plan counts such runs separately. The
+figures are the wall times of the machine the runs ran on, with whatever ran beside them: an
+estimate, not a promise. Nothing is computed or written.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from pathlib import Path
 from myomorph.progress import format_duration
 from myomorph.rundir import store
 
+from .learners import LearnerError, get_learner
 from .reuse import find_source, finished_records, finished_runs, run_key, training_key
 from .runner import RunStatus, sweep_statuses
 from .spec import RunSpec, canonical_json, check_budget, load_spec
@@ -54,6 +60,8 @@ class _Finished:
     task: object
     cell: str  # the config without the seed
     seconds: float
+    schedule: str | None  # how it trains (for estimates by analogy), None for non-trainers
+    steps: float | None
 
 
 def _finished(root: Path) -> dict[str, list[_Finished]]:
@@ -65,15 +73,40 @@ def _finished(root: Path) -> dict[str, list[_Finished]]:
             continue
         config = record["config"]
         out.setdefault(run_dir.parent.name, []).append(
-            _Finished(str(record.get("learner")), config.get("task"), canonical_json(config), seconds)
+            _Finished(
+                str(record.get("learner")),
+                config.get("task"),
+                canonical_json(config),
+                seconds,
+                _schedule(str(record.get("learner")), config),
+                _steps(config),
+            )
         )
     return out
+
+
+def _steps(config: dict) -> float | None:
+    steps = config.get("steps")
+    return float(steps) if isinstance(steps, (int, float)) and not isinstance(steps, bool) and steps > 0 else None
+
+
+def _schedule(learner: str, config: dict) -> str | None:
+    """How a trainer's run trains (its training learner, agent preset and agent settings), or
+    None for a run without ``steps``."""
+    if _steps(config) is None:
+        return None
+    try:
+        trainer = getattr(get_learner(learner), "trains_as", None) or learner
+    except LearnerError:
+        return None
+    return canonical_json({"learner": trainer, "preset": config.get("agent_preset"), "agent": config.get("agent")})
 
 
 def estimate_seconds(run: RunSpec, sweep: str, finished: dict[str, list[_Finished]]) -> float | None:
     """The compute time run ``run`` of sweep ``sweep`` will take: the median over the finished
     runs of the same cell in that sweep (other seeds), else of that sweep, else of the same
-    learner and task anywhere in the root; None when there are none."""
+    learner and task anywhere in the root; None when there are none (see
+    :func:`estimate_by_analogy`)."""
     cell = canonical_json(run.config)
     own = finished.get(sweep, [])
     anywhere = [f for runs in finished.values() for f in runs]
@@ -87,6 +120,16 @@ def estimate_seconds(run: RunSpec, sweep: str, finished: dict[str, list[_Finishe
     return None
 
 
+def estimate_by_analogy(run: RunSpec, finished: dict[str, list[_Finished]]) -> float | None:
+    """For a trainer's run: the median seconds per env step of the finished runs that train the
+    same way (:func:`_schedule`) on any task, times the run's steps; None without such runs."""
+    schedule, steps = _schedule(run.learner, run.config), _steps(run.config)
+    if schedule is None or steps is None:
+        return None
+    rates = [f.seconds / f.steps for runs in finished.values() for f in runs if f.schedule == schedule and f.steps]
+    return statistics.median(rates) * steps if rates else None
+
+
 @dataclass
 class SpecPlan:
     """One spec's sweep: run counts by state (:data:`STATES`) and the compute time left."""
@@ -96,6 +139,7 @@ class SpecPlan:
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(STATES, 0))
     seconds_left: float = 0.0
     unknown: int = 0  # runs left without an estimate
+    by_analogy: int = 0  # runs left estimated from other tasks' runs (estimate_by_analogy)
 
     @property
     def runs(self) -> int:
@@ -145,8 +189,11 @@ def plan(out: str | Path, budget: str, specs: list[str]) -> list[SpecPlan]:
                 continue
             estimate = estimate_seconds(run, sweep_dir.name, finished)
             if estimate is None:
-                row.unknown += 1
-                continue
+                estimate = estimate_by_analogy(run, finished)
+                if estimate is None:
+                    row.unknown += 1
+                    continue
+                row.by_analogy += 1
             spent = compute_seconds(st.dir) if st.dir.exists() else 0.0
             row.seconds_left += max(estimate - spent, 0.0)
         plans.append(row)
@@ -160,6 +207,7 @@ def format_plan(plans: list[SpecPlan], out: str | Path, budget: str, workers: in
     lines = [f"{budget} budget in {out}: what is left to compute (estimated from finished runs)", head]
     for p in plans:
         left = format_duration(p.seconds_left) + (f" + {p.unknown} unknown" if p.unknown else "")
+        left += f" ({p.by_analogy} by analogy)" if p.by_analogy else ""
         cells = " ".join(f"{p.counts[s]:>7}" for s in STATES)
         lines.append(f"{p.spec:<{width}} {p.runs:>5} {cells}   {left}")
     todo = sum(p.counts[s] for p in plans for s in ("running", "partial", "failed", "pending"))
@@ -172,10 +220,16 @@ def format_plan(plans: list[SpecPlan], out: str | Path, budget: str, workers: in
         f"; on {workers} worker{'s' if workers != 1 else ''} {bound or 'about '}"
         f"{format_duration(seconds / max(workers, 1))}"
     )
+    analogy = sum(p.by_analogy for p in plans)
+    if analogy:
+        total += (
+            f"; {analogy} runs estimated by analogy (other tasks' runs of the same training schedule, "
+            "per env step: the env's own cost differs)"
+        )
     if unknown:
         total += f"; {unknown} runs without an estimate (no finished run like them yet)"
     lines.append(total)
     return "\n".join(lines)
 
 
-__all__ = ["STATES", "SpecPlan", "compute_seconds", "estimate_seconds", "format_plan", "plan"]
+__all__ = ["STATES", "SpecPlan", "compute_seconds", "estimate_by_analogy", "estimate_seconds", "format_plan", "plan"]
