@@ -126,6 +126,15 @@ A later session (no OC code changed since), once, right after its RL study stopp
 0.8): muscle 42.0 s, torque 26.2 s, 1.60x, best costs 142.45 / 171.38. The torque run alone was
 1.2-1.4x slower than in the runs above, so the machine was; but the muscle run lost more (1.60x
 against 1.40-1.45x), and neither target held in that run.
+
+The session after (no OC code changed), right after its RL queues stopped (load average 0.8),
+``python benchmarks/oc_speed.py --repeats 3``: muscle 35.0 / 38.5 / 31.8 s, torque 21.4 / 23.8 /
+19.5 s, muscle / torque 1.64, 1.62, 1.63 (medians 35.0 s, 21.4 s, 1.63x; best costs 142.45 /
+171.38 in each). Neither target held. Then, to see whether the code or the machine moved, the
+code at 3721d77 (where 1.40-1.45x was measured) against today's, alternately,
+``--generations 30``: old muscle 9.1 / 9.7 s, torque 5.4 / 5.9 s (1.69x, 1.66x); new muscle 8.1 /
+8.6 s, torque 5.3 / 5.4 s (1.52x, 1.61x). Today's code is the faster one; the machine gives the
+Hill arm a larger share than it did (the same code, 1.42x then, 1.66-1.69x now).
 """
 
 from __future__ import annotations

@@ -120,6 +120,15 @@ invocation): MPO float32 96.0, bfloat16 137.5, tonic 63.3, SAC 100.3 (default sc
 11.00 ms, 0.53 of the fp32 matmul rate (111.9 GFLOP/s); bfloat16 7.04 ms (1.56x faster), 0.76 of
 the fp32 rate (slices 0.53-1.14; the bf16 loop reads 543 GFLOP/s).
 
+The session after (no MPO code changed), right after its RL queues stopped, ``--steps 1000
+--repeats 4``, one invocation (the machine's speed moved by 1.5x within it: the matmul loop read
+160, 160, 134 and 107 GFLOP/s in the four repeats): MPO float32 102.9, bfloat16 137.8, tonic
+65.6, SAC 92.5 (default schedule) and 101.3 (MPO's) env steps/s. bfloat16 / tonic 2.10x of the
+medians, per repeat 2.49, 2.06, 2.07, 2.38 (each at least 2); bfloat16 / SAC 1.49x and 1.36x
+(per repeat 1.24-1.59); float32 / tonic 1.57x (per repeat 1.45-1.87), float32 / SAC 1.11x and
+1.02x (per repeat 0.91-1.27). The update, interleaved: float32 7.59 ms, 0.54 of the fp32 matmul
+rate (158.1 GFLOP/s); bfloat16 5.18 ms (1.47x faster), 0.79 of it (slices 0.65-0.86).
+
 Not reached with float32: the update at >= 60 % of the matmul rate (only arm-geometry runs touch it).
 ``torch.profiler`` over 40 updates at batch 100, self CPU per update: before 12.3 ms, of which
 ``addmm`` 6.0, ``mm`` 1.6, ``copy_`` 0.8, ``Optimizer.step``'s Python 0.7 (+ 0.15 in the fused
