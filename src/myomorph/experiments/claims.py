@@ -756,9 +756,10 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
     filters = [claim.a, *claim.b]
     sources = [(claim.a, loaded[0], dirs[0].name)] + [(f, loaded[-1], dirs[-1].name) for f in claim.b]
     fixed = set(claim.where) | {k for f in filters for k in f} | ({claim.across} if claim.across else set())
-    groups = []
+    groups, memberships = [], []
     for i, (filt, runs, sweep_name) in enumerate(sources):
         members = [r for r in runs if _matches(r.cell, filt)]
+        memberships.append(members)
         label = _label(filt) if filt or not claim.b_sweep else sweep_name
         if claim.b_sweep and filt and i > 0:  # a B group of the other sweep: say which
             label = f"{label} ({sweep_name})"
@@ -799,10 +800,7 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
             f"{k} of {a.n} {a.label} runs beat every {b.label} run, p = {p:.3g} under exchangeable labels"
         )
     if claim.rl:
-        solved, updates = _rl_progress(
-            [(filt, [r for r in runs if _matches(r.cell, filt)]) for filt, runs, _name in sources],
-            claim.solved_distance,
-        )
+        solved, updates = _rl_progress(memberships, claim.solved_distance)
         cm = f"{claim.solved_distance * 100:g} cm"
         note = f"solved (a run's final hand-goal distance < {cm}): " + ", ".join(
             f"{g.label} {'yes' if ok else 'no'}" for g, ok in zip(groups, solved, strict=True)
@@ -814,11 +812,11 @@ def evaluate(claim: Claim, sweep_dir: Path, budget: str) -> ClaimResult:
     return ClaimResult(claim, budget, groups, result, note)
 
 
-def _rl_progress(groups, solved_distance: float) -> tuple[list[bool], list[int]]:
-    """Whether each compared group (``(filter, its runs)``, the runs of its own sweep) has a run
-    that solved the task, and the runs' updates."""
+def _rl_progress(memberships, solved_distance: float) -> tuple[list[bool], list[int]]:
+    """Whether each compared group (its runs, from its own sweep) has a run that solved the
+    task, and the runs' updates."""
     updates, solved = [], []
-    for _filt, members in groups:
+    for members in memberships:
         ok = False
         for r in members:
             col = r.column("updates")

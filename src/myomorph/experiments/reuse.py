@@ -17,10 +17,10 @@ root (``OUT/*/<run>``) and adopts it:
   run from scratch would give.
 
 An ``env_kwargs`` entry that only spells out the env's own default (``timestep`` equal to the
-body's MJCF time step, ``frame_skip`` equal to the body's: :func:`myomorph.envs.env_defaults`) builds the very
-same env, so for adoption it counts as absent (:func:`without_env_defaults`): the time-step
-ablation's 5 ms cell is Fig. 3's precise-reaching run (tested bit-identical). Run ids still hash
-the config as written.
+body's MJCF time step, ``frame_skip`` equal to the body's: :func:`myomorph.envs.env_defaults`)
+builds the very same env, so for adoption it counts as absent (:func:`without_env_defaults`):
+the time-step ablation's 5 ms cell is Fig. 3's precise-reaching run (tested bit-identical). Run
+ids still hash the config as written.
 
 Only a source whose run id still matches its record under today's body defaults is adopted: the
 id hashes the defaults a body's domain adds (a torque limit, a gain range), so a run computed
