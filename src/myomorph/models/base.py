@@ -12,6 +12,21 @@ from myomorph.checks import number
 ASSETS = Path(__file__).parent / "assets"
 
 
+def packaged_asset(path: Path) -> Path:
+    """``path`` re-rooted at this installation's :data:`ASSETS` when it names one of the
+    package's own model files (``.../myomorph/models/assets/<file>``) and that file exists here;
+    otherwise ``path`` unchanged.
+
+    A checkpoint pickles the env's body with its absolute MJCF path. Resumed from another
+    checkout (a run computed in a worktree, a ledger copied to another machine), that path
+    would point into a directory that may no longer exist, or hold other code than the one
+    resuming; the resuming code's own asset is the one its model must be built from."""
+    parts = path.parts
+    if len(parts) >= 4 and parts[-4:-1] == ("myomorph", "models", "assets") and (ASSETS / path.name).is_file():
+        return ASSETS / path.name
+    return path
+
+
 @dataclass(frozen=True)
 class BodyModel:
     """An MJCF scene plus the names a morphology and a task need.
@@ -44,6 +59,12 @@ class BodyModel:
                 raise ValueError(f"mirror {left!r} -> {right!r}: both must be controlled joints or tendons")
             if right in self.mirror:
                 raise ValueError(f"mirror target {right!r} is itself mirrored")
+
+    def __setstate__(self, state: dict) -> None:
+        # unpickled (a resumed checkpoint): a packaged MJCF is read from this installation
+        state = {**state, "xml_path": packaged_asset(Path(state["xml_path"]))}
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
 
     def spec(self, timestep: float | None = None) -> mujoco.MjSpec:
         """A fresh, editable MjSpec of the scene, optionally with another physics time step.
