@@ -99,3 +99,31 @@ def test_sigterm_stops_every_queue(tmp_path, monkeypatch):
         run_queues(tmp_path, "quick", ["toy"], 2, log=lines.append)
     assert time.monotonic() - start < 30  # the queues were stopped, not waited for
     assert signal.getsignal(signal.SIGTERM) is not queues._interrupt  # the handler is put back
+
+
+def test_queues_started_in_the_background_stop_on_sigint_at_once(tmp_path):
+    """``myomorph reproduce --queues 2 ... &`` from a script: the shell starts it with SIGINT
+    ignored and every queue inherits that; the queues must still stop on their SIGINT (not be
+    killed a minute later, with their runs never recording the interruption)."""
+    import signal
+    import subprocess
+    import time
+
+    spec = _spec(tmp_path, sleep=2.0)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "myomorph.experiments", "reproduce", "--budget", "paper", "--out", str(out)]
+    cmd += ["--queues", "2", "--specs", str(spec)]
+    ignore = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731 - what `cmd &` does
+    proc = subprocess.Popen(cmd, preexec_fn=ignore, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sweep = out / "toyq"
+    deadline = time.monotonic() + 60
+    while not list(sweep.glob("*/events.jsonl")) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(1.0)  # the queues are inside their runs
+    stopped = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    output = proc.communicate(timeout=50)[0]
+    assert time.monotonic() - stopped < 20, output  # not the 60 s kill
+    assert proc.returncode == 130, output
+    kinds = [e["event"] for run in sweep.iterdir() if (run / "events.jsonl").exists() for e in read_events(run)]
+    assert "interrupted" in kinds, (kinds, output)

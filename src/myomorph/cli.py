@@ -134,6 +134,9 @@ def _add_optional_commands(sub) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``myomorph`` command."""
+    from myomorph.experiments.queues import honour_interrupts
+
+    honour_interrupts()  # ``myomorph reproduce ... &`` stops on ``kill -INT`` too
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

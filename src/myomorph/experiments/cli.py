@@ -24,6 +24,7 @@ from myomorph.report import report
 
 from .backends import BACKENDS
 from .learners import LearnerError
+from .queues import honour_interrupts
 from .runner import run_spec
 from .spec import BUDGETS, SpecError, available_specs
 
@@ -227,6 +228,7 @@ def add_cli(subparsers) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    honour_interrupts()  # a queue of ``reproduce --queues`` is stopped by SIGINT
     parser = argparse.ArgumentParser(prog="python -m myomorph.experiments")
     add_cli(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(argv)

@@ -34,6 +34,18 @@ def queue_command(out: Path, budget: str, specs: list[str], reuse: bool = True) 
     return cmd + ([] if reuse else ["--no-reuse"])
 
 
+def honour_interrupts() -> None:
+    """Make Ctrl-C (SIGINT) stop this process even when it was started in the background.
+
+    A non-interactive shell starts ``cmd &`` with SIGINT ignored, the process inherits that,
+    and Python then installs no KeyboardInterrupt handler: ``kill -INT`` would do nothing, and
+    neither would the SIGINT with which :func:`run_queues` stops its queues (it then killed
+    them after a minute, without their runs recording the interruption). The CLI entry points
+    call this first."""
+    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
@@ -90,4 +102,4 @@ def run_queues(
         raise QueueError(", ".join(f"queue {i} exited with status {code}" for i, code in failed))
 
 
-__all__ = ["QueueError", "queue_command", "run_queues"]
+__all__ = ["QueueError", "honour_interrupts", "queue_command", "run_queues"]
