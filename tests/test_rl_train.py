@@ -530,3 +530,17 @@ def test_a_checkpoint_from_before_the_best_policy_tracks_it_from_its_resume(tmp_
     _train(tmp_path, 400)
     header, _ = _policy_tensors(tmp_path / "policy_best.pt")
     assert header["trained"]["since_epoch"] == 3 and header["trained"]["epoch"] >= 3
+
+
+def test_evaluate_counts_the_greedy_actions_at_a_bound(tmp_path):
+    from myomorph.rl import play
+
+    _train(tmp_path, 200)
+    out = evaluate(tmp_path, episodes=1, seed=5, env_kwargs=SHORT)
+    assert 0.0 <= out["at_bound"] <= 1.0
+    saturated = play._BoundTally(
+        type("Agent", (), {"test_act": lambda self, obs: np.array([[1.0, -0.995, 0.3, 0.0]])})()
+    )
+    for _ in range(3):
+        saturated.test_act(None)
+    assert (saturated.at_bound, saturated.components) == (6, 12)

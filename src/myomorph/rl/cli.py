@@ -7,6 +7,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
+from statistics import fmean
 
 
 def _user_error(flag: str, exc: Exception) -> ValueError:
@@ -117,8 +118,11 @@ def _play(args) -> int:
     out = evaluate(run_dir, episodes=args.episodes, seed=args.seed, video_dir=video_dir, which=args.policy)
     print(
         f"score {out['score']:.3f} +- {out['std']:.3f} over {args.episodes} episodes "
-        f"(lengths {min(out['lengths'])}..{max(out['lengths'])})"
+        f"(lengths {min(out['lengths'])}..{max(out['lengths'])}); "
+        f"{100 * out['at_bound']:.1f} % of the action components at a bound"
     )
+    if out["final_distances"]:
+        print(f"final hand-goal distance {100 * fmean(out['final_distances']):.2f} cm (mean)")
     if video_dir is not None:
         clips = sorted(video_dir.glob("*.mp4"))
         if clips:

@@ -99,6 +99,25 @@ def load_policy(run_dir: str | Path, which: str = "last") -> Policy:
     )
 
 
+#: |unit action| at or above this counts as "at a bound" (the tanh mean head never reaches 1).
+AT_BOUND = 0.99
+
+
+class _BoundTally:
+    """An agent's ``test_act`` that also counts the action components at a bound (:data:`AT_BOUND`)."""
+
+    def __init__(self, agent: MPOAgent) -> None:
+        self.agent = agent
+        self.components = 0
+        self.at_bound = 0
+
+    def test_act(self, obs: np.ndarray) -> np.ndarray:
+        action = self.agent.test_act(obs)
+        self.components += action.size
+        self.at_bound += int(np.count_nonzero(np.abs(action) >= AT_BOUND))
+        return action
+
+
 def evaluate(
     run_dir: str | Path,
     episodes: int = 10,
@@ -122,8 +141,12 @@ def evaluate(
 
     Returns:
         ``score`` (mean return), ``std``, ``returns``, ``lengths``, ``final_distances`` (the
-        hand-goal distance, m, at each episode's end, for tasks that report one; else empty) and
-        ``video`` (path or None).
+        hand-goal distance, m, at each episode's end, for tasks that report one; else empty),
+        ``at_bound`` (the fraction of the greedy actions' components at a bound of [-1, 1],
+        |u| >= :data:`AT_BOUND`. Near 1 on a task that rewards precision, a policy has collapsed
+        onto a corner of its action box and plays one saturated command whatever the goal; on
+        a task that rewards speed, bang-bang control is at a bound too) and ``video`` (path or
+        None).
     """
     policy = load_policy(run_dir, which)
     if env is None:
@@ -135,7 +158,8 @@ def evaluate(
     instance = make_env(env, env_kwargs)
     try:
         seeds = int_seeds(seed, episodes, EVALUATION_STREAM)
-        returns, lengths, distances = run_test_episodes(policy.agent, instance, seeds)
+        tally = _BoundTally(policy.agent)
+        returns, lengths, distances = run_test_episodes(tally, instance, seeds)
     finally:
         instance.close()
     video = record_video(policy, env, env_kwargs, video_dir, seed) if video_dir else None
@@ -145,6 +169,7 @@ def evaluate(
         returns=returns,
         lengths=lengths,
         final_distances=distances,
+        at_bound=tally.at_bound / tally.components,
         video=video,
     )
 
