@@ -36,3 +36,17 @@ def test_solve_table_names_the_first_solved_and_the_last_epoch(tmp_path, capsys)
     assert "2,000, 30, 2.0 min" in row and "3,000, 60, 5.00 cm" in row
     assert "not solved" in rl_solve.solve_table(run_dir, 0.01)[-1]
     assert main(["rl-solve", str(tmp_path / "absent")]) == 2
+
+
+def test_at_bound_plays_each_runs_last_policy(tmp_path):
+    from myomorph.rl import MPOConfig, train
+
+    bare = _run(tmp_path, [0.5, 0.019])
+    assert rl_solve.solve_table(bare, at_bound=True)[-1].endswith("1.90 cm | - |")
+    trained = tmp_path / "trained"
+    tiny = dict(parallel=1, sequential=2, actor_sizes=[16], critic_sizes=[16], steps_before_batches=50)
+    train("Pendulum-v1", MPOConfig.from_dict(tiny), steps=100, out_dir=trained, test_episodes=1, epoch_steps=100)
+    head, _, row = rl_solve.solve_table(trained, at_bound=True)
+    assert "actions at a bound (5 episodes)" in head
+    share = float(row.split("|")[-2].strip().rstrip("%"))
+    assert 0.0 <= share <= 100.0

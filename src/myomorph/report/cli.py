@@ -67,7 +67,7 @@ def _rl_solve(args) -> int:
 
     distance = SOLVED_DISTANCE if args.distance is None else args.distance
     try:
-        print("\n".join(solve_table(args.sweep_dir, distance)))
+        print("\n".join(solve_table(args.sweep_dir, distance, at_bound=args.at_bound)))
     except (FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}")
         return 2
@@ -134,5 +134,10 @@ def add_cli(subparsers) -> None:
         type=float,
         default=None,
         help="solved below this mean final distance (m, default myomorph.report.rl_solve.SOLVED_DISTANCE, 0.02)",
+    )
+    p.add_argument(
+        "--at-bound",
+        action="store_true",
+        help="also play each run's last policy and give the share of its greedy actions at a bound (a collapsed policy)",
     )
     p.set_defaults(func=_rl_solve)
