@@ -50,11 +50,11 @@ import numba
 import numpy as np
 
 from myomorph.envs.base import MorphologyEnv
-from myomorph.envs.batch import Trajectories
 from myomorph.envs.mujoco_lib import mujoco_library, timers_off
 from myomorph.health import WATCHED_WARNINGS as _WARNING_IDS
 from myomorph.health import MAX_VELOCITY, StateBounds
 from myomorph.morphologies import hill_kernels as hk
+from myomorph.trajectories import Trajectories
 
 _VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 # integrators that mj_step1 / mj_step2 reproduce (MuJoCo's RK4 is not split)
