@@ -138,6 +138,6 @@ def add_cli(subparsers) -> None:
     p.add_argument(
         "--at-bound",
         action="store_true",
-        help="also play each run's last policy and give the share of its greedy actions at a bound (a collapsed policy)",
+        help="also play each run's last policy and give the share of its greedy actions at a bound (a saturated policy)",
     )
     p.set_defaults(func=_rl_solve)

@@ -11,8 +11,9 @@ epoch::
 Wall times are those of the machine that ran the sweep, under whatever else it ran. With
 ``--at-bound`` it also plays each run's last policy (:func:`myomorph.rl.play.evaluate`,
 :data:`AT_BOUND_EPISODES` seeded episodes) and gives the share of its greedy action components
-at a bound of the action box: a run that never solves with a share near 100 % has collapsed
-onto one saturated command, which is another story than a policy still learning.
+at a bound of the action box: a run that has not solved with a share near 100 % plays one
+saturated command whatever the goal, stuck at a corner of its action box, which the distance
+alone does not tell.
 """
 
 from __future__ import annotations

@@ -143,9 +143,9 @@ def evaluate(
         ``score`` (mean return), ``std``, ``returns``, ``lengths``, ``final_distances`` (the
         hand-goal distance, m, at each episode's end, for tasks that report one; else empty),
         ``at_bound`` (the fraction of the greedy actions' components at a bound of [-1, 1],
-        |u| >= :data:`AT_BOUND`. Near 1 on a task that rewards precision, a policy has collapsed
-        onto a corner of its action box and plays one saturated command whatever the goal; on
-        a task that rewards speed, bang-bang control is at a bound too) and ``video`` (path or
+        |u| >= :data:`AT_BOUND`. Near 1 on a task that rewards precision, the policy sits at a
+        corner of its action box and plays one saturated command whatever the goal; on a task
+        that rewards speed, bang-bang control is at a bound too) and ``video`` (path or
         None).
     """
     policy = load_policy(run_dir, which)
