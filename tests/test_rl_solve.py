@@ -39,7 +39,7 @@ def test_solve_table_names_the_first_solved_and_the_last_epoch(tmp_path, capsys)
 
 
 def test_at_bound_plays_each_runs_last_policy(tmp_path):
-    from myomorph.rl import MPOConfig, train
+    from myomorph.rl import MPOConfig, evaluate, train
 
     bare = _run(tmp_path, [0.5, 0.019])
     assert rl_solve.solve_table(bare, at_bound=True)[-1].endswith("1.90 cm | - |")
@@ -48,5 +48,6 @@ def test_at_bound_plays_each_runs_last_policy(tmp_path):
     train("Pendulum-v1", MPOConfig.from_dict(tiny), steps=100, out_dir=trained, test_episodes=1, epoch_steps=100)
     head, _, row = rl_solve.solve_table(trained, at_bound=True)
     assert "actions at a bound (5 episodes)" in head
-    share = float(row.split("|")[-2].strip().rstrip("%"))
-    assert 0.0 <= share <= 100.0
+    share = row.split("|")[-2].strip()
+    played = evaluate(trained, episodes=rl_solve.AT_BOUND_EPISODES, seed=0)["at_bound"]
+    assert share == f"{100 * played:.1f} %"

@@ -532,15 +532,31 @@ def test_a_checkpoint_from_before_the_best_policy_tracks_it_from_its_resume(tmp_
     assert header["trained"]["since_epoch"] == 3 and header["trained"]["epoch"] >= 3
 
 
-def test_evaluate_counts_the_greedy_actions_at_a_bound(tmp_path):
+def test_evaluate_counts_the_greedy_actions_at_a_bound(tmp_path, monkeypatch):
+    import gymnasium as gym
+
     from myomorph.rl import play
 
-    _train(tmp_path, 200)
-    out = evaluate(tmp_path, episodes=1, seed=5, env_kwargs=SHORT)
-    assert 0.0 <= out["at_bound"] <= 1.0
     saturated = play._BoundTally(
         type("Agent", (), {"test_act": lambda self, obs: np.array([[1.0, -0.995, 0.3, 0.0]])})()
     )
     for _ in range(3):
         saturated.test_act(None)
     assert (saturated.at_bound, saturated.components) == (6, 12)
+
+    _train(tmp_path, 200)
+    # the tiny policy is nowhere near its bounds: a low threshold makes the count a partial one
+    monkeypatch.setattr(play, "AT_BOUND", 0.3)
+    out = evaluate(tmp_path, episodes=2, seed=5, env_kwargs=SHORT)
+    # recounted by replaying the same seeded episodes with the policy's own unit actions
+    policy, env = load_policy(tmp_path), gym.make(ENV, **SHORT)
+    at, total = 0, 0
+    for episode_seed in play.int_seeds(5, 2, play.EVALUATION_STREAM):
+        obs, _ = env.reset(seed=episode_seed)
+        done = False
+        while not done:
+            unit = policy.unit_action(obs)
+            at, total = at + int(np.sum(np.abs(unit) >= play.AT_BOUND)), total + unit.size
+            obs, _, terminated, truncated, _ = env.step(policy(obs))
+            done = terminated or truncated
+    assert 0 < at < total == sum(out["lengths"]) and out["at_bound"] == at / total
