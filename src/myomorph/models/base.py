@@ -21,8 +21,8 @@ def packaged_asset(path: Path) -> Path:
     checkout (a run computed in a worktree, a ledger copied to another machine), that path
     would point into a directory that may no longer exist, or hold other code than the one
     resuming; the resuming code's own asset is the one its model must be built from."""
-    parts = path.parts
-    if len(parts) >= 4 and parts[-4:-1] == ("myomorph", "models", "assets") and (ASSETS / path.name).is_file():
+    package_dirs = ASSETS.parts[-3:]  # ("myomorph", "models", "assets")
+    if path.parent.parts[-3:] == package_dirs and (ASSETS / path.name).is_file():
         return ASSETS / path.name
     return path
 
