@@ -117,6 +117,10 @@ def pack_activation(act: ActivationParams) -> np.ndarray:
 
 
 _jit = numba.njit(cache=True, fastmath=False, nogil=True)
+# Inlined into their callers by numba itself: left to LLVM, these two stayed calls, and each
+# call stored the 21 muscle parameters (a tuple, in hill_kernels) and the caller's live values
+# on the stack (0.72-0.78x the batched Hill kernel's time inlined; the same arithmetic).
+_inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 
 @_jit
@@ -153,7 +157,7 @@ def _f_see(l_MTC: float, l_CE: float, p: np.ndarray) -> float:
     return p[_DFSEE0] + p[_KL] * (l_SEE - p[_LNLL])
 
 
-@_jit
+@_inline
 def _branch_v(lB: float, aF: float, A: float, fs: float, fp: float, dl: float, s: float, p: np.ndarray):
     F_max, d_max, R_SE = p[_FMAX], p[_DMAX], p[_RSE]
     fpee_rel = fp / F_max
@@ -174,7 +178,7 @@ def _branch_v(lB: float, aF: float, A: float, fs: float, fp: float, dl: float, s
     return 0.0, True
 
 
-@_jit
+@_inline
 def _activation(gamma: float, l_CE: float, p: np.ndarray, act: np.ndarray) -> float:
     g = min(max(gamma, act[_GMIN]), act[_GMAX])
     l_rel = max(l_CE / p[_LOPT], 0.0)
