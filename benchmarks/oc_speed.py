@@ -135,6 +135,26 @@ code at 3721d77 (where 1.40-1.45x was measured) against today's, alternately,
 ``--generations 30``: old muscle 9.1 / 9.7 s, torque 5.4 / 5.9 s (1.69x, 1.66x); new muscle 8.1 /
 8.6 s, torque 5.3 / 5.4 s (1.52x, 1.61x). Today's code is the faster one; the machine gives the
 Hill arm a larger share than it did (the same code, 1.42x then, 1.66-1.69x now).
+
+The session after (issue 13, part 3). On this machine the batched Hill kernel took 8.2-9.9 us
+per simulation and physics step (a (12, 6) batch, CPU time, loaded machine), 31 % of a muscle
+rollout's perf samples, against the 2.9 us quoted above. Its assembly showed why: LLVM had left
+``fast._activation`` and ``fast._branch_v`` as calls, and each call stored the 21 muscle
+parameters (a tuple) and the caller's live values on the stack. Numba now inlines both
+(``inline="always"``, the same arithmetic): 5.8-6.9 us (0.72x), a muscle rollout 0.94x its CPU
+time, bit-identical (the batch tests; a fixed 6-generation CMA-ES run gives the same best cost,
+182.69590087786634, and the same best x). Right after the RL queues stopped (load average
+1.5-1.8 with the benchmark's own threads), ``python benchmarks/oc_speed.py``, the previous code
+(8cae007) and this code alternately::
+
+    8cae007   muscle 45.4 s, torque 28.4 s, 1.60x
+    this      muscle 40.6 s, torque 26.0 s, 1.56x
+    8cae007   muscle 40.6 s, torque 24.8 s, 1.64x
+    this      muscle 35.9 s, torque 22.7 s, 1.58x
+
+Best costs 142.45 / 171.38 in each. The ratio moves from 1.60-1.64x to 1.56-1.58x; neither
+target holds on this machine (the torque run alone takes 22.7-28.4 s, against 18.5-21.4 s when
+the 1.40-1.45x runs above were measured).
 """
 
 from __future__ import annotations
