@@ -2,11 +2,12 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
 
-from myomorph.experiments.hpo import LogNormalCEM, parse_hpo, run_hpo
+from myomorph.experiments.hpo import LogNormalCEM, available_searches, load_hpo, parse_hpo, run_hpo, search_at
 from myomorph.experiments.spec import SpecError
 
 SPEC = """
@@ -88,3 +89,69 @@ def test_bad_hpo_specs_are_named(text, word):
 def test_bad_bounds_are_named():
     with pytest.raises(ValueError, match="lr"):
         LogNormalCEM({"lr": (0.0, 1.0)})
+
+
+def test_budget_tables_apply_and_a_missing_one_means_no_search(tmp_path):
+    text = SPEC + "[quick]\nsets = 3\nelite = 1\ngenerations = 2\n"
+    quick = parse_hpo(text, budget="quick")
+    assert (quick.sets, quick.elite, quick.base["generations"]) == (3, 1, 2)
+    assert quick.budgets == ("paper", "quick") and quick.trainings == 3 * 2
+    assert parse_hpo(text, quick=True) == quick
+    assert parse_hpo(text).sets == 6
+    path = tmp_path / "toy_hpo.toml"
+    path.write_text(text)
+    assert search_at(path, "quick").name == "toy_hpo-quick"
+    assert search_at(path, "paper").name == "toy_hpo"
+    assert search_at(path, "medium") is None  # no [medium] table
+    with pytest.raises(ValueError, match="budget"):
+        parse_hpo(text, budget="huge")
+
+
+def test_every_shipped_search_has_the_paper_and_quick_budgets():
+    names = available_searches()
+    assert {"fig6_hpo_muscle", "fig6_hpo_torque"} <= set(names)
+    for name in names:
+        assert search_at(name, "quick").name == f"{name}-quick"
+        assert load_hpo(name).budgets[:2] == ("paper", "quick")
+
+
+def test_reproduce_runs_a_search_and_links_its_figures(tmp_path):
+    """``reproduce`` runs a search at a budget its spec has and puts its Fig. 6 figures on the
+    page; at a budget it lacks, the page says so, with the paper budget's trainings."""
+    from myomorph.experiments import reproduce as reproduce_mod
+
+    path = tmp_path / "toy_hpo.toml"
+    path.write_text(SPEC + "[quick]\nsets = 3\nelite = 1\ngenerations = 2\n")
+    out, docs = tmp_path / "out", tmp_path / "docs"
+    page = reproduce_mod.reproduce(
+        out, "quick", specs=[], searches=[str(path)], backend="serial", claims=(), publish=docs, log=lambda m: None
+    ).read_text()
+    record = json.loads((out / "toy_hpo-quick" / "hpo.json").read_text())
+    assert len(record["iterations"]) == 2
+    line = next(line for line in page.splitlines() if line.startswith("- [toy_hpo]"))
+    assert "search: 2 of 2 CEM iterations of 3 sets (6 of 6 trainings)" in line
+    assert "hpo_histograms.png" in line and "hpo_radar.png" in line
+    assert f"best best_cost {record['best']['score']:.4g}" in line
+    assert re.search(r"code: ([0-9a-f]{7}(\+modified)?|unknown) \(6\)", line)
+    published = (docs / "results.md").read_text()
+    links = re.findall(r"\]\((results/[^)]+)\)", published)
+    assert "results/toy_hpo_hpo_radar.png" in links
+    assert all((docs / link).is_file() for link in links)
+    medium = reproduce_mod.reproduce(out, "medium", specs=[], searches=[str(path)], claims=(), log=lambda m: None)
+    text = medium.read_text()
+    assert "Hyperparameter searches without a `medium` budget" in text
+    assert "toy_hpo (paper budget: 12 trainings)" in text
+    assert not (out / "toy_hpo-medium").exists()
+
+
+def test_the_hpo_command_runs_the_quick_search_and_names_a_missing_table(tmp_path, capsys):
+    from myomorph.cli import main
+
+    path = tmp_path / "toy_hpo.toml"
+    path.write_text(SPEC + "[quick]\nsets = 2\nelite = 1\niterations = 1\ngenerations = 2\n")
+    assert main(["hpo", str(path), "--quick", "--backend", "serial", "--out", str(tmp_path / "out")]) == 0
+    assert len(json.loads((tmp_path / "out" / "toy_hpo-quick" / "hpo.json").read_text())["iterations"]) == 1
+    assert "best best_cost" in capsys.readouterr().out
+    path.write_text(SPEC)
+    assert main(["hpo", str(path), "--quick", "--out", str(tmp_path / "out")]) == 2
+    assert "no [quick] table" in capsys.readouterr().err

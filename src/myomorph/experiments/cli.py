@@ -112,11 +112,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from .hpo import available_searches
     from .plan import format_plan, plan
     from .reproduce import FOLLOW_UPS, study_specs
 
+    searches = available_searches()
+    specs = [s for s in args.specs if s not in searches] if args.specs else study_specs()
     try:
-        plans = plan(Path(args.out), args.budget, args.specs or study_specs())
+        plans = plan(Path(args.out), args.budget, specs)
     except (SpecError, LearnerError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -125,6 +128,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     later = sorted({f.spec for f in FOLLOW_UPS} & {p.spec for p in plans})
     if later:
         print(f"not counted: the sweeps generated once {', '.join(later)} has finished (reproduce.FOLLOW_UPS)")
+    skipped = sorted(set(args.specs or searches) & set(searches))
+    if skipped:
+        print(f"not counted: the hyperparameter searches {', '.join(skipped)} (their runs are sampled as they go)")
     return 0
 
 
@@ -201,7 +207,11 @@ def add_cli(subparsers) -> None:
     )
     rp.add_argument("--address", default=None, metavar="ADDR", help="Ray cluster address")
     rp.add_argument(
-        "--specs", nargs="+", default=None, metavar="SPEC", help="only these specs (default: every study spec)"
+        "--specs",
+        nargs="+",
+        default=None,
+        metavar="SPEC",
+        help="only these specs; names of HPO specs (specs/hpo/) are searches (default: every study spec and search)",
     )
     rp.add_argument(
         "--report-only", action="store_true", help="compute nothing: report the sweeps in DIR and evaluate the claims"

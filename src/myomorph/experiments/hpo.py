@@ -24,7 +24,7 @@ HPO specs are TOML::
     elite = 10
     iterations = 7
     [quick]                       # overrides of [base] keys and of sets / elite / iterations
-    sets = 4
+    sets = 4                      # ([medium] likewise; without a table a budget has no search)
 
 ``hpo.json`` in the search's directory records every iteration (distribution, sets, scores,
 run ids) and the best set; rerunning the command continues the search.
@@ -43,9 +43,11 @@ import numpy as np
 
 from . import store
 from .runner import run_spec
-from .spec import Spec, SpecError
+from .spec import Spec, SpecError, check_budget
 
-HPO_KEYS = ("name", "description", "learner", "seed", "score", "maximize", "base", "space", "cem", "quick")
+#: The budget tables an HPO spec may have; its top-level keys are the paper's budget.
+BUDGET_TABLES = ("quick", "medium")
+HPO_KEYS = ("name", "description", "learner", "seed", "score", "maximize", "base", "space", "cem", *BUDGET_TABLES)
 CEM_KEYS = {"sets": 50, "elite": 10, "iterations": 7}
 
 
@@ -108,10 +110,19 @@ class HPOSpec:
     elite: int
     iterations: int
     description: str = ""
+    budgets: tuple[str, ...] = ("paper",)
+
+    @property
+    def trainings(self) -> int:
+        """The runs a whole search trains: sets x iterations."""
+        return self.sets * self.iterations
 
 
-def parse_hpo(text: str, source: str = "<hpo>", quick: bool = False) -> HPOSpec:
-    """Parse an HPO spec, applying ``[quick]`` when asked; errors name the key."""
+def parse_hpo(text: str, source: str = "<hpo>", quick: bool = False, budget: str | None = None) -> HPOSpec:
+    """Parse an HPO spec at ``budget`` (``quick``, ``medium`` or ``paper``; ``quick=True`` is
+    ``budget="quick"``), applying that budget's table; errors name the key. ``budgets`` of the
+    result lists the budgets the spec has (``paper`` and its tables)."""
+    budget = check_budget(budget or ("quick" if quick else "paper"))
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -127,8 +138,8 @@ def parse_hpo(text: str, source: str = "<hpo>", quick: bool = False) -> HPOSpec:
     for key in data.get("cem", {}):
         if key not in CEM_KEYS:
             raise SpecError(f"{source}: [cem].{key}: unknown key (allowed: {', '.join(CEM_KEYS)})")
-    if quick:
-        for key, value in data.get("quick", {}).items():
+    if budget != "paper":
+        for key, value in data.get(budget, {}).items():
             (cem if key in CEM_KEYS else base)[key] = value
     space = {}
     for name, bounds in data["space"].items():
@@ -152,6 +163,7 @@ def parse_hpo(text: str, source: str = "<hpo>", quick: bool = False) -> HPOSpec:
         elite=cem["elite"],
         iterations=cem["iterations"],
         description=data.get("description", ""),
+        budgets=("paper", *(b for b in BUDGET_TABLES if b in data)),
     )
 
 
@@ -238,17 +250,40 @@ def run_hpo(
     return record
 
 
-def load_hpo(spec: str | Path, quick: bool = False) -> HPOSpec:
-    """An HPO spec from a path, or by name from the package's ``specs/hpo/`` directory."""
+def load_hpo(spec: str | Path, quick: bool = False, budget: str | None = None) -> HPOSpec:
+    """An HPO spec from a path, or by name from the package's ``specs/hpo/`` directory, at
+    ``budget`` (as :func:`parse_hpo`)."""
     from importlib import resources
 
     path = Path(spec)
     if not path.is_file():
         shipped = resources.files("myomorph.experiments") / "specs" / "hpo" / f"{spec}.toml"
         if not shipped.is_file():
-            raise FileNotFoundError(f"no HPO spec {spec!r} (a file, or a name in specs/hpo/)")
-        return parse_hpo(shipped.read_text(), source=str(spec), quick=quick)
-    return parse_hpo(path.read_text(), source=str(path), quick=quick)
+            raise FileNotFoundError(
+                f"no HPO spec {spec!r} (a file, or a name in specs/hpo/: {', '.join(available_searches())})"
+            )
+        return parse_hpo(shipped.read_text(), source=str(spec), quick=quick, budget=budget)
+    return parse_hpo(path.read_text(), source=str(path), quick=quick, budget=budget)
+
+
+def available_searches() -> list[str]:
+    """Names of the HPO specs shipped in ``myomorph/experiments/specs/hpo/``."""
+    from importlib import resources
+
+    folder = resources.files("myomorph.experiments") / "specs" / "hpo"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def search_at(spec: str | Path, budget: str) -> HPOSpec | None:
+    """The search of HPO spec ``spec`` at ``budget``, named ``<name>-quick`` / ``<name>-medium``
+    below the paper's budget (its directory under an output root), or None when the spec has
+    no table for that budget."""
+    searched = load_hpo(spec, budget=budget)
+    if budget not in searched.budgets:
+        return None
+    if budget == "paper":
+        return searched
+    return HPOSpec(**{**searched.__dict__, "name": f"{searched.name}-{budget}"})
 
 
 def add_cli(subparsers) -> None:
@@ -262,9 +297,9 @@ def add_cli(subparsers) -> None:
     p.add_argument("--address", default=None, help="Ray cluster address")
 
     def command(args) -> int:
-        spec = load_hpo(args.spec, quick=args.quick)
-        if args.quick:
-            spec = HPOSpec(**{**spec.__dict__, "name": f"{spec.name}-quick"})
+        spec = search_at(args.spec, "quick" if args.quick else "paper")
+        if spec is None:
+            raise SpecError(f"{args.spec}: no [quick] table")
         record = run_hpo(spec, args.out, backend=args.backend, workers=args.workers, address=args.address)
         best = record.get("best")
         print(f"best {spec.score}: {best['score'] if best else None}  set: {best['set'] if best else None}")

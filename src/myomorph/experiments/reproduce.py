@@ -12,6 +12,12 @@ the same output root (e.g. Suppl. Fig. 12: the torque Biped's sweep over the tau
 muscle policies of ``fig12_hopping_fmax`` used, :mod:`myomorph.studies.hopping_fmax`). The
 generated spec is run as written (it holds the first stage's resolved budget), so its sweep is
 ``OUT/<generated name>``, e.g. ``fig12_hopping_fmax-quick_torque``.
+
+The hyperparameter searches (the HPO specs of ``specs/hpo/``: Fig. 6, Suppl. Fig. 14) run after
+the sweeps, at the budgets their specs have a table for (``paper`` and, for the shipped ones,
+``quick``), into ``OUT/<name>[-quick]``; the page links each one's histogram and radar figures
+(:func:`myomorph.report.hpo.plot_hpo`) and lists the searches that have no table for the budget,
+with how many trainings their paper budget takes.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from myomorph.report.load import load_sweep
 from myomorph.rundir import store
 
 from .claims import CLAIMS, Claim, claims_table, evaluate
+from .hpo import available_searches, load_hpo, run_hpo, search_at
 from .queues import QueueError, run_queues
 from .runner import SweepResult, run_spec, sweep_statuses
 from .spec import available_specs, check_budget, load_spec
@@ -110,6 +117,7 @@ def reproduce(
     reuse: bool = True,
     queues: int = 1,
     pages: bool = True,
+    searches: list[str] | None = None,
     log=None,
 ) -> Path | None:
     """Run the study specs at ``budget`` into ``out``, report them, write the claims page.
@@ -117,7 +125,8 @@ def reproduce(
     Args:
         out: the output root (each sweep in ``out/<name>[-quick|-medium]``).
         budget: ``quick``, ``medium`` or ``paper``.
-        specs: the spec names to run (default :func:`study_specs`); claims of other specs are
+        specs: the spec names to run (default :func:`study_specs` and every shipped search);
+            names of shipped HPO specs among them are searches. Claims of other specs are
             still evaluated from whatever sweeps ``out`` holds.
         backend, workers, address: as for ``myomorph run``.
         claims: the claims to check.
@@ -131,6 +140,9 @@ def reproduce(
             worker over every spec in order (:mod:`myomorph.experiments.queues`: no core
             waits at a spec's end), then report once; the process backend only.
         pages: False computes only (no reports, no page; what each queue process does).
+        searches: the HPO specs (names or files) to run and report (default: those among
+            ``specs``, every shipped one when ``specs`` is None); they run after the sweeps (on
+            ``queues`` workers when queues > 1), where the spec has a table for ``budget``.
 
     Returns:
         The page's path, ``out/reproduce-<budget>.md`` (None with ``pages=False``).
@@ -144,16 +156,23 @@ def reproduce(
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     if isinstance(queues, bool) or not isinstance(queues, int) or queues < 1:
         raise ValueError(f"queues must be a positive int, got {queues!r}")
-    names = list(specs) if specs is not None else study_specs()
+    shipped_searches = available_searches()
+    if searches is None:
+        searches = shipped_searches if specs is None else [n for n in specs if n in shipped_searches]
+    names = [n for n in specs if n not in searches] if specs is not None else study_specs()
+    # the searches by name: (at this budget or None, at the paper's); a bad search spec fails here
+    at_budget = {load_hpo(s).name: (search_at(s, budget), load_hpo(s)) for s in searches}
     status: dict[str, str] = {}
     queue_error = None
+    compute = run
     if run and queues > 1:
         if backend != "process":
             raise ValueError(f"queues start local processes (backend 'process'), not {backend!r}: use workers")
         for name in names:  # a bad spec is an error here, not in every queue
             load_spec(name)
         try:
-            run_queues(out, budget, names, queues, reuse=reuse, log=log)
+            if names:
+                run_queues(out, budget, names, queues, reuse=reuse, log=log)
         except QueueError as exc:
             queue_error = exc
         run = False  # computed: what follows reports
@@ -175,6 +194,11 @@ def reproduce(
                     log=log,
                 )
             )
+    if compute:
+        hpo_workers = queues if queues > 1 else workers
+        hpo_backend = backend if queues == 1 else "process"
+        for searched in (hs for hs, _ in at_budget.values() if hs is not None):
+            run_hpo(searched, out, backend=hpo_backend, workers=hpo_workers, address=address, log=log)
     if not pages:
         return None
     reports: dict[str, Path] = {}
@@ -197,6 +221,18 @@ def reproduce(
     figures = {name: sorted(reports[name].parent.glob("*.png")) for name in reports}
     codes = {name: provenance(sweep_dir) for name, sweep_dir in sweeps.items()}
     missing = sorted(set(names) - set(reports))
+    not_at_budget = []
+    for name, (searched, paper) in at_budget.items():
+        if searched is None:
+            not_at_budget.append(f"{name} (paper budget: {paper.trainings} trainings)")
+            continue
+        drawn = report_search(out / searched.name, searched)
+        if drawn is None:
+            missing.append(name)
+            continue
+        status[name], figures[name] = drawn
+        reports[name] = figures[name][0]
+        codes[name] = provenance(out / searched.name, pattern=f"iter*/*/{store.RESULT}")
     pending = sorted(g for g in generated if g not in reports)
     page = out / f"reproduce-{budget}.md"
     page.write_text(
@@ -206,6 +242,7 @@ def reproduce(
             status,
             missing=missing,
             pending=pending,
+            not_at_budget=not_at_budget,
             reports={name: str(p.relative_to(out)) for name, p in reports.items()},
             figures={name: [str(f.relative_to(out)) for f in figs] for name, figs in figures.items()},
             codes=codes,
@@ -213,7 +250,16 @@ def reproduce(
     )
     if publish is not None:
         _publish(
-            Path(publish), budget, results, status, figures, preface, missing=missing, pending=pending, codes=codes
+            Path(publish),
+            budget,
+            results,
+            status,
+            figures,
+            preface,
+            missing=missing,
+            pending=pending,
+            not_at_budget=not_at_budget,
+            codes=codes,
         )
     if queue_error is not None:
         raise queue_error
@@ -251,13 +297,14 @@ def draw_study_figures(sweep_dir: Path, log: Callable[[str], None] = lambda msg:
     return drawn
 
 
-def provenance(sweep_dir: Path) -> str:
+def provenance(sweep_dir: Path, pattern: str = f"*/{store.RESULT}") -> str:
     """The code a sweep's finished runs were computed with, from their ``versions.json``: e.g.
     ``code: 273074b (34), 77260b0 (2)``, most runs first; runs computed from a modified working
     tree are counted as such (``77260b0+modified``), runs without a git state as ``unknown``.
-    Empty when no run has finished."""
+    Empty when no run has finished. ``pattern`` finds the runs' results below ``sweep_dir``
+    (a search's are one level deeper, in its iterations' sweeps)."""
     counts: dict[str, int] = {}
-    for result in sorted(Path(sweep_dir).glob(f"*/{store.RESULT}")):
+    for result in sorted(Path(sweep_dir).glob(pattern)):
         try:
             versions = store.read_json(result.parent / store.VERSIONS, {}) or {}
         except store.CorruptFile:
@@ -268,6 +315,27 @@ def provenance(sweep_dir: Path) -> str:
     if not counts:
         return ""
     return "code: " + ", ".join(f"{k} ({n})" for k, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def report_search(search_dir: Path, searched) -> tuple[str, list[Path]] | None:
+    """The status line and figures (:func:`myomorph.report.hpo.plot_hpo`, drawn into
+    ``search_dir/report/``) of the search ``searched`` in ``search_dir``; None when it has no
+    finished iteration."""
+    from myomorph.report.hpo import load_record, plot_hpo
+
+    try:
+        record = load_record(search_dir)
+    except (FileNotFoundError, ValueError):
+        return None
+    done = len(record["iterations"])
+    best = record.get("best", {}).get("score")
+    line = (
+        f"search: {done} of {searched.iterations} CEM iterations of {searched.sets} sets "
+        f"({done * searched.sets} of {searched.trainings} trainings), best {searched.score} {best:.4g}"
+        if best is not None
+        else f"search: {done} of {searched.iterations} CEM iterations, no finished training"
+    )
+    return line, plot_hpo(search_dir)
 
 
 def run_counts(spec, budget: str, sweep_dir: Path) -> str:
@@ -288,6 +356,7 @@ def _page(
     figures: dict[str, list[str]],
     preface: str = "",
     codes: dict[str, str] | None = None,
+    not_at_budget: list[str] = (),
 ) -> str:
     """The claims page: title, how it was made, ``preface``, the claims table (each study linked
     to ``reports[name]``), then one line per study: its status, the code its runs were computed
@@ -319,7 +388,14 @@ def _page(
             + (f"; figures: {figs}" if figs else "")
         )
     if missing:
-        lines += ["", "Not reported (no finished sweep): " + ", ".join(missing)]
+        lines += ["", "Not reported (no finished sweep or search): " + ", ".join(missing)]
+    if not_at_budget:
+        lines += [
+            "",
+            f"Hyperparameter searches without a `{budget}` budget (their specs have the paper's and a "
+            "quick one: `myomorph hpo NAME [--quick] --out DIR`, then `myomorph hpo-report DIR/NAME`): "
+            + ", ".join(not_at_budget),
+        ]
     if pending:
         lines += [
             "",
@@ -342,6 +418,7 @@ def _publish(
     *,
     missing: list[str],
     pending: list[str],
+    not_at_budget: list[str] = (),
     codes: dict[str, str] | None = None,
 ) -> Path:
     """Write ``dest/results.md`` (the claims page) with every study's figures copied, scaled to
@@ -375,6 +452,7 @@ def _publish(
             status,
             missing=missing,
             pending=pending,
+            not_at_budget=not_at_budget,
             reports=main,
             figures=published,
             preface=preface,
@@ -391,6 +469,7 @@ __all__ = [
     "STUDY_FIGURES",
     "draw_study_figures",
     "provenance",
+    "report_search",
     "reproduce",
     "run_follow_ups",
     "study_specs",
