@@ -119,6 +119,7 @@ def test_reproduce_runs_a_search_and_links_its_figures(tmp_path):
     """``reproduce`` runs a search at a budget its spec has and puts its Fig. 6 figures on the
     page; at a budget it lacks, the page says so, with the paper budget's trainings."""
     from myomorph.experiments import reproduce as reproduce_mod
+    from myomorph.report.hpo import describe
 
     path = tmp_path / "toy_hpo.toml"
     path.write_text(SPEC + "[quick]\nsets = 3\nelite = 1\ngenerations = 2\n")
@@ -128,6 +129,12 @@ def test_reproduce_runs_a_search_and_links_its_figures(tmp_path):
     ).read_text()
     record = json.loads((out / "toy_hpo-quick" / "hpo.json").read_text())
     assert len(record["iterations"]) == 2
+    score, about = describe(record)  # what the figures say they show
+    assert score == "best_cost"
+    assert about.startswith(
+        "toy_hpo-quick: best_cost (lower is better) of each sampled set, one training each (seed 3)"
+    )
+    assert about.endswith("CEM 3 sets, 1 elite, 2 iterations")
     line = next(line for line in page.splitlines() if line.startswith("- [toy_hpo]"))
     assert "search: 2 of 2 CEM iterations of 3 sets (6 of 6 trainings)" in line
     assert "hpo_histograms.png" in line and "hpo_radar.png" in line

@@ -26,8 +26,9 @@ HPO specs are TOML::
     [quick]                       # overrides of [base] keys and of sets / elite / iterations
     sets = 4                      # ([medium] likewise; without a table a budget has no search)
 
-``hpo.json`` in the search's directory records every iteration (distribution, sets, scores,
-run ids) and the best set; rerunning the command continues the search.
+``hpo.json`` in the search's directory records the search (``search``: name, score, CEM sizes,
+base config), every iteration (distribution, sets, scores, run ids) and the best set; rerunning
+the command continues the search.
 """
 
 from __future__ import annotations
@@ -200,6 +201,19 @@ def run_hpo(
         cem.log_mu.update(last["log_mu"])
         cem.log_sigma.update(last["log_sigma"])
     record["iterations"] = done
+    # what the search is, for its figures (myomorph.report.hpo): not read back by the search
+    record["search"] = {
+        "name": spec.name,
+        "learner": spec.learner,
+        "score": spec.score,
+        "maximize": spec.maximize,
+        "seed": spec.seed,
+        "sets": spec.sets,
+        "elite": spec.elite,
+        "iterations": spec.iterations,
+        "base": spec.base,
+    }
+    store.atomic_write_bytes(record_path, json.dumps(record, indent=1).encode())
     base = {k: v for k, v in spec.base.items()}
     sign = 1.0 if spec.maximize else -1.0
     for k in range(len(done), spec.iterations):

@@ -43,6 +43,30 @@ def relative_scores(record: dict) -> tuple[float, float]:
     return worst, best
 
 
+def _wrap(text: str, fig) -> str:
+    """``text`` in lines that fit the width of ``fig`` at a font size of 8."""
+    import textwrap
+
+    return textwrap.fill(text, width=max(40, int(17 * fig.get_figwidth())))
+
+
+def describe(record: dict) -> tuple[str, str]:
+    """(the score's name, a line saying what a search's figures show: search, score, seeds,
+    budget per training) from ``record["search"]``; a record written before it existed gives
+    ("score", "")."""
+    search = record.get("search")
+    if not search:
+        return "score", ""
+    steps = search.get("base", {}).get("steps")
+    budget = f", {steps:,} env steps per training" if isinstance(steps, int) else ""
+    best = "higher" if search.get("maximize", True) else "lower"
+    return search["score"], (
+        f"{search['name']}: {search['score']} ({best} is better) of each sampled set, one training "
+        f"each (seed {search['seed']}{budget}); CEM {search['sets']} sets, {search['elite']} elite, "
+        f"{search['iterations']} iterations"
+    )
+
+
 def plot_hpo(search_dir: str | Path, out: str | Path | None = None, iterations=ITERATIONS) -> list[Path]:
     """Write the histogram and radar figures of a search; returns their paths."""
     search_dir = Path(search_dir)
@@ -50,6 +74,7 @@ def plot_hpo(search_dir: str | Path, out: str | Path | None = None, iterations=I
     shown = _shown(record, iterations)
     worst, best = relative_scores(record)
     out_dir = Path(out) if out else search_dir / "report"
+    score, about = describe(record)
     paths = []
 
     fig = new_figure(figsize=(3.2 * len(shown), 2.8), constrained_layout=True)
@@ -59,8 +84,9 @@ def plot_hpo(search_dir: str | Path, out: str | Path | None = None, iterations=I
     for ax, it in zip(axes, shown):
         scores = [s for s in it["scores"] if s is not None]
         ax.hist(scores, bins=bins, color="tab:blue", alpha=0.8)
-        ax.set(title=f"iteration {it['iteration'] + 1} ({len(scores)} sets)", xlabel="score")
+        ax.set(title=f"iteration {it['iteration'] + 1} ({len(scores)} sets)", xlabel=score)
     axes[0].set_ylabel("sets")
+    fig.suptitle(_wrap(about, fig), fontsize=8)
     paths.append(default_out(search_dir, out_dir / "hpo_histograms.png", "hpo_histograms.png"))
     fig.savefig(paths[-1], dpi=90)
 
@@ -69,12 +95,15 @@ def plot_hpo(search_dir: str | Path, out: str | Path | None = None, iterations=I
     lo = {n: float(v.min()) for n, v in logs.items()}
     span = {n: float(v.max() - v.min()) or 1.0 for n, v in logs.items()}
     angles = np.linspace(0, 2 * np.pi, len(names), endpoint=False)
-    fig = new_figure(figsize=(3.4 * len(shown), 3.4), constrained_layout=True)
+    fig = new_figure(figsize=(3.4 * len(shown) + 1.2, 3.6), constrained_layout=True)
     from matplotlib import cm
+    from matplotlib.colors import Normalize
 
     cmap = cm.get_cmap("viridis") if hasattr(cm, "get_cmap") else __import__("matplotlib").colormaps["viridis"]
+    polar = []
     for k, it in enumerate(shown):
         ax = fig.add_subplot(1, len(shown), k + 1, projection="polar")
+        polar.append(ax)
         order = np.argsort([(-np.inf if s is None else abs(s - worst)) for s in it["scores"]])
         for i in order:  # the best drawn last (on top)
             s, values = it["scores"][i], it["sets"][i]
@@ -83,12 +112,23 @@ def plot_hpo(search_dir: str | Path, out: str | Path | None = None, iterations=I
             ax.plot(np.append(angles, angles[0]), np.append(r, r[0]), color=cmap(rel), lw=0.8, alpha=0.8)
         ax.set_xticks(angles)
         ax.set_xticklabels([n.split(".")[-1] for n in names], fontsize=7)
+        ax.tick_params(axis="x", pad=1)
         ax.set_yticklabels([])
         ax.set_title(f"iteration {it['iteration'] + 1}", fontsize=9)
-    fig.suptitle("radius: log10 of the value over the range sampled; colour: score relative to the best", fontsize=8)
+    fig.colorbar(
+        cm.ScalarMappable(norm=Normalize(0.0, 1.0), cmap=cmap),
+        ax=polar,
+        shrink=0.7,
+    ).set_label("(score - worst) / (best - worst)", fontsize=8)
+    fig.suptitle(
+        _wrap(
+            f"{about}. Radius: log10 of the value over the range sampled; colour: {score} relative to the best.", fig
+        ),
+        fontsize=8,
+    )
     paths.append(default_out(search_dir, out_dir / "hpo_radar.png", "hpo_radar.png"))
     fig.savefig(paths[-1], dpi=90)
     return paths
 
 
-__all__ = ["ITERATIONS", "load_record", "plot_hpo", "relative_scores"]
+__all__ = ["ITERATIONS", "describe", "load_record", "plot_hpo", "relative_scores"]
