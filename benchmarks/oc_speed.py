@@ -14,6 +14,9 @@ same results as ``cmaes.optimize``), so that load on a shared machine hits them 
 wall time is the sum of its generations'. ``--repeats N`` runs the whole comparison N times from
 the same seed (the same best costs each time, checked) and reports the median wall times, with
 each repeat's times and muscle / torque ratio, since one run on a shared machine moves by 15 % or
+more. ``cpu [s]`` is the process's CPU time over a run's generations (all threads) and
+``cpu/wall`` its parallelism (at most the cores): a muscle / torque ratio of wall times above the
+ratio of CPU times means the Hill arm's threads use the cores less well, not that it computes
 more. Targets (issue 4, issue 13): the Hill arm's full run
 under 30 s on a 2-core machine, at most 1.5x the torque run.
 
@@ -174,15 +177,19 @@ from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem
 
 
-def run_once(problems: dict, args: argparse.Namespace) -> dict:
-    """One CMA-ES run per morphology from seed 1, generation by generation in turn; the states."""
+def run_once(problems: dict, args: argparse.Namespace) -> tuple[dict, dict]:
+    """One CMA-ES run per morphology from seed 1, generation by generation in turn; the states
+    and each run's CPU time (the process's, all threads, summed over its generations)."""
     states = {
         name: cmaes.start(p.dim, OCConfig.x0, OCConfig.sigma, args.popsize, seed=1) for name, p in problems.items()
     }
+    cpu = dict.fromkeys(problems, 0.0)
     for _ in range(args.generations):
         for name, problem in problems.items():
+            start = time.process_time()
             cmaes.step(states[name], problem)
-    return states
+            cpu[name] += time.process_time() - start
+    return states, cpu
 
 
 def main() -> None:
@@ -212,10 +219,12 @@ def main() -> None:
             problems[name].simulator = ProcessPoolBatch(env_args, problems[name].seed, args.workers, compiled=False)
         problems[name].simulator.simulate(problems[name].param.controls(np.full((2, problems[name].dim), 0.5)))
     walls: dict[str, list[float]] = {name: [] for name in runs}
+    cpus: dict[str, list[float]] = {name: [] for name in runs}
     for repeat in range(args.repeats):
-        states = run_once(problems, args)
+        states, cpu = run_once(problems, args)
         for name, state in states.items():
             walls[name].append(state.wall_time)
+            cpus[name].append(cpu[name])
         if args.repeats > 1:
             print(
                 f"repeat {repeat + 1}: "
@@ -228,9 +237,11 @@ def main() -> None:
         elif any(state.best_cost != first[name] for name, state in states.items()):
             raise SystemExit(f"repeat {repeat + 1} found other best costs than repeat 1: not deterministic")
     median = {name: float(np.median(times)) for name, times in walls.items()}
+    median_cpu = {name: float(np.median(times)) for name, times in cpus.items()}
     print(
-        f"{'morphology':16s} {'wall [s]':>9s} {'rollouts/s':>11s} {'physics steps/s':>16s} "
-        f"{'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s} {'vs torque':>10s}"
+        f"{'morphology':16s} {'wall [s]':>9s} {'cpu [s]':>8s} {'cpu/wall':>8s} {'rollouts/s':>11s} "
+        f"{'physics steps/s':>16s} {'naive rollouts/s':>17s} {'speed-up':>9s} {'best cost':>10s} "
+        f"{'vs torque':>10s} {'cpu vs torque':>14s}"
     )
     for name, state in states.items():
         problem = problems[name]
@@ -243,8 +254,10 @@ def main() -> None:
         naive_rate = args.popsize / (time.perf_counter() - start)
         problem.close()
         print(
-            f"{name:16s} {median[name]:9.1f} {rate:11.1f} {rate * steps_per_rollout:16.0f} "
-            f"{naive_rate:17.1f} {rate / naive_rate:9.2f} {state.best_cost:10.2f} {median[name] / median['torque']:10.2f}"
+            f"{name:16s} {median[name]:9.1f} {median_cpu[name]:8.1f} {median_cpu[name] / median[name]:8.2f} "
+            f"{rate:11.1f} {rate * steps_per_rollout:16.0f} {naive_rate:17.1f} {rate / naive_rate:9.2f} "
+            f"{state.best_cost:10.2f} {median[name] / median['torque']:10.2f} "
+            f"{median_cpu[name] / median_cpu['torque']:14.2f}"
         )
     if args.repeats > 1:
         ratios = [m / t for m, t in zip(walls["muscle"], walls["torque"])]
