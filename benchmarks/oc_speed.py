@@ -158,6 +158,23 @@ time, bit-identical (the batch tests; a fixed 6-generation CMA-ES run gives the 
 Best costs 142.45 / 171.38 in each. The ratio moves from 1.60-1.64x to 1.56-1.58x; neither
 target holds on this machine (the torque run alone takes 22.7-28.4 s, against 18.5-21.4 s when
 the 1.40-1.45x runs above were measured).
+
+The next session (no simulation code changed; the CPU-time columns added), with the RL queues
+paused by SIGSTOP (load average 2.1-2.8, decaying from the paused work),
+``python benchmarks/oc_speed.py --repeats 2``::
+
+    repeat 1: muscle 23.0 s, torque 14.5 s; muscle / torque 1.58
+    repeat 2: muscle 24.3 s, torque 15.3 s; muscle / torque 1.59
+    morphology   wall [s]  cpu [s]  cpu/wall  best cost  vs torque  cpu vs torque
+    muscle           23.6     45.1      1.91     142.45       1.58           1.56
+    torque           14.9     28.9      1.93     171.38       1.00           1.00
+
+The machine was fast that day (the torque run 14.9 s): the Hill arm's run is under 30 s, but
+1.58x the torque run. Both use the two cores alike (cpu/wall 1.91 and 1.93), so the ratio is
+computation, not threading: 1.56x the CPU time, about 5 us more per simulation and physics step
+than the torque arm's 8.9 us, which is the Hill kernel's share (5.8-6.9 us measured above, on a
+loaded machine). Every exponent of the standard set (FL 1.5 and 3, PEE 2.5, SEE 0.0425 / 0.017
+= 2.5 exactly, Hatze 3) already takes the multiplication path of ``fast._pow``.
 """
 
 from __future__ import annotations
