@@ -423,6 +423,11 @@ def test_reproduce_publishes_the_page_with_small_copies_of_its_figures(tmp_path)
     again = reproduce_mod.reproduce(out, "quick", specs=["toy"], claims=(claim,), run=False).read_text()
     n = len(runs)
     assert f"[toy](toy-quick/report/report.md): {n} runs: {n - 1} done, 1 partial" in again
+    # a sweep without a finished run gets no figures (they would show unfinished runs only)
+    for result in runs[1:]:
+        result.unlink()
+    none = reproduce_mod.reproduce(out, "quick", specs=["toy"], claims=(claim,), run=False).read_text()
+    assert "Not reported (no finished run): toy" in none and "toy-quick/report" not in none
 
 
 def test_an_rl_row_names_the_groups_that_solved_the_task(tmp_path):

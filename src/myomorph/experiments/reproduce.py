@@ -211,6 +211,8 @@ def reproduce(
         if (sweep_dir / "sweep.json").exists():
             if name not in status and name not in generated:  # e.g. with --report-only
                 status[name] = run_counts(load_spec(name), budget, sweep_dir)
+            if not any(sweep_dir.glob(f"*/{store.RESULT}")):  # figures of unfinished runs only: none
+                continue
             try:
                 reports[name] = report(sweep_dir)
             except (FileNotFoundError, ValueError) as exc:
@@ -388,7 +390,7 @@ def _page(
             + (f"; figures: {figs}" if figs else "")
         )
     if missing:
-        lines += ["", "Not reported (no finished sweep or search): " + ", ".join(missing)]
+        lines += ["", "Not reported (no finished run): " + ", ".join(missing)]
     if not_at_budget:
         lines += [
             "",
