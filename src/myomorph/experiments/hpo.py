@@ -44,7 +44,7 @@ import numpy as np
 
 from . import store
 from .runner import run_spec
-from .spec import Spec, SpecError, check_budget
+from .spec import Spec, SpecError, available_specs, check_budget, shipped_spec_folder
 
 #: The budget tables an HPO spec may have; its top-level keys are the paper's budget.
 BUDGET_TABLES = ("quick", "medium")
@@ -267,11 +267,9 @@ def run_hpo(
 def load_hpo(spec: str | Path, quick: bool = False, budget: str | None = None) -> HPOSpec:
     """An HPO spec from a path, or by name from the package's ``specs/hpo/`` directory, at
     ``budget`` (as :func:`parse_hpo`)."""
-    from importlib import resources
-
     path = Path(spec)
     if not path.is_file():
-        shipped = resources.files("myomorph.experiments") / "specs" / "hpo" / f"{spec}.toml"
+        shipped = shipped_spec_folder("hpo") / f"{spec}.toml"
         if not shipped.is_file():
             raise FileNotFoundError(
                 f"no HPO spec {spec!r} (a file, or a name in specs/hpo/: {', '.join(available_searches())})"
@@ -282,10 +280,7 @@ def load_hpo(spec: str | Path, quick: bool = False, budget: str | None = None) -
 
 def available_searches() -> list[str]:
     """Names of the HPO specs shipped in ``myomorph/experiments/specs/hpo/``."""
-    from importlib import resources
-
-    folder = resources.files("myomorph.experiments") / "specs" / "hpo"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return available_specs("hpo")
 
 
 def search_at(spec: str | Path, budget: str) -> HPOSpec | None:

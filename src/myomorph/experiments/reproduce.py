@@ -161,7 +161,10 @@ def reproduce(
         searches = shipped_searches if specs is None else [n for n in specs if n in shipped_searches]
     names = [n for n in specs if n not in searches] if specs is not None else study_specs()
     # the searches by name: (at this budget or None, at the paper's); a bad search spec fails here
-    at_budget = {load_hpo(s).name: (search_at(s, budget), load_hpo(s)) for s in searches}
+    at_budget = {}
+    for searched in searches:
+        paper = load_hpo(searched)
+        at_budget[paper.name] = (search_at(searched, budget), paper)
     status: dict[str, str] = {}
     queue_error = None
     compute = run

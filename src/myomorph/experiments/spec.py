@@ -389,9 +389,16 @@ def _check_axis(source: str, where: str, values: Any) -> None:
 SPECS_PACKAGE = "myomorph.experiments"
 
 
-def available_specs() -> list[str]:
-    """Names of the specs shipped in ``myomorph/experiments/specs/``."""
+def shipped_spec_folder(subfolder: str = ""):
+    """The package folder of the shipped specs, ``myomorph/experiments/specs/[subfolder]``."""
     folder = resources.files(SPECS_PACKAGE) / "specs"
+    return folder / subfolder if subfolder else folder
+
+
+def available_specs(subfolder: str = "") -> list[str]:
+    """Names of the specs shipped in ``myomorph/experiments/specs/`` (or its ``subfolder``, e.g.
+    ``hpo``)."""
+    folder = shipped_spec_folder(subfolder)
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
@@ -403,7 +410,7 @@ def load_spec(spec: str | Path | Spec) -> Spec:
     if path.is_file():
         return parse_spec(path.read_text(), source=str(path))
     if isinstance(spec, str) and "/" not in spec and not spec.endswith(".toml"):
-        shipped = resources.files(SPECS_PACKAGE) / "specs" / f"{spec}.toml"
+        shipped = shipped_spec_folder() / f"{spec}.toml"
         if shipped.is_file():
             return parse_spec(shipped.read_text(), source=f"{spec}.toml")
     raise SpecError(
