@@ -1,6 +1,12 @@
 """Speed of open-loop optimal control: one full CMA-ES run on the Hill arm and on the torque arm.
 
     python benchmarks/oc_speed.py [--generations 100] [--workers 2] [--repeats 1] [--before]
+    python benchmarks/oc_speed.py --kernel
+
+``--kernel`` times the Hill kernel alone instead (``hill_kernels.step_kernel``, one thread, CPU
+time): on the muscle states met along 12 CMA-like rollouts (recorded at every 20th physics
+step: the inputs of the kernel's call there) and on one of them repeated, in microseconds per
+simulation and physics step.
 
 For each morphology on ArmHill smooth point-reaching (0.9 s, c = 0.3 s, population 36): the wall
 time of the CMA-ES run with the batched simulator myomorph picks (``make_simulator``:
@@ -175,6 +181,44 @@ computation, not threading: 1.56x the CPU time, about 5 us more per simulation a
 than the torque arm's 8.9 us, which is the Hill kernel's share (5.8-6.9 us measured above, on a
 loaded machine). Every exponent of the standard set (FL 1.5 and 3, PEE 2.5, SEE 0.0425 / 0.017
 = 2.5 exactly, Hatze 3) already takes the multiplication path of ``fast._pow``.
+
+The session after (no simulation code changed), with the RL queues paused by SIGSTOP (load
+average 1.8-2.0), ``python benchmarks/oc_speed.py --repeats 3``::
+
+    repeat 1: muscle 20.6 s, torque 13.3 s; muscle / torque 1.55
+    repeat 2: muscle 19.0 s, torque 12.3 s; muscle / torque 1.55
+    repeat 3: muscle 17.4 s, torque 11.2 s; muscle / torque 1.55
+    morphology   wall [s]  cpu [s]  cpu/wall  best cost  vs torque  cpu vs torque
+    muscle           19.0     37.3      1.96     142.45       1.55           1.56
+    torque           12.3     23.9      1.95     171.38       1.00           1.00
+
+The machine's speed moved by 18 % over the three repeats, the ratio not at all: within one
+invocation it is a steady measure (``--generations 40 --repeats 2``: 1.53-1.55 in every run of
+that day), which the A/B tests below use. The Hill arm's run is well under 30 s; muscle <= 1.5x
+torque would need the muscle run 3 % faster, about a tenth of the kernel's share. Where the
+kernel stands (``--kernel``, one thread, CPU time): 3.16 us per simulation and physics step on
+states recorded along CMA-like rollouts (2.89 us on one state repeated), about a third of a Hill
+rollout's perf samples, against the muscle arm's MuJoCo work at 0.8-0.9x the torque arm's
+(its sensors run once per control step, the torque arm's in every physics step). Per physics
+step the kernel evaluates 72 muscle points (6 muscles x 3 RK4 substeps x 4 stages) of about
+10 divisions, one ``exp`` and one or two square roots each. Tried and measured, none kept:
+
+* bit-identical: the concentric root skipped where the signs of the quadratic's coefficients
+  already say it is > 0 (49 % of muscle points are lengthening), the eccentric branch then
+  solved directly (the same bits: tested against the env loop and ``muscles.step``; 36 rollouts of
+  90 control steps equal bit for bit): 0.87-0.93x the kernel's time on recorded states, but no
+  gain in the simulation (``oc_speed --generations 40 --repeats 2``, alternately: 1.54 / 1.55
+  against this code's 1.54 / 1.54); numba's ``error_model="numpy"`` (no zero-divisor checks):
+  no change; ``OPENBLAS_NUM_THREADS=1`` (OpenBLAS's threads take 2-4 % of the samples): 1.54 /
+  1.53 against 1.55 / 1.54, within the spread;
+* upper bounds of changes that alter the numbers, on recorded states: every division by a
+  parameter or a constant made a multiplication, 0.91-0.93x the kernel (about 3 % of a Hill
+  rollout); ``exp`` removed outright, 0.83x (about 5 %). A real fast ``exp`` and reciprocals
+  would together reach about 1.47-1.50x, and each changes the round-off of every Hill run,
+  so the ArmHill runs of the committed ledger would no longer be reproduced bit for bit by
+  the code; numba's ``fastmath={"arcp", "contract"}`` on the kernel made every rollout of the
+  benchmark diverge at once (best cost 1e6). These were not adopted: the committed results
+  reproducing exactly is worth more than the last 3 %.
 """
 
 from __future__ import annotations
@@ -189,6 +233,8 @@ import numpy as np
 
 from myomorph.envs import make_env
 from myomorph.envs.batch import EnvLoop, ProcessPoolBatch
+from myomorph.envs.hill_batch import HillBatch
+from myomorph.morphologies import hill_kernels as hk
 from myomorph.optim import cmaes
 from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem
@@ -209,6 +255,45 @@ def run_once(problems: dict, args: argparse.Namespace) -> tuple[dict, dict]:
     return states, cpu
 
 
+def kernel_speed(rollouts: int = 12, every: int = 20, passes: int = 40) -> None:
+    """Time ``step_kernel`` on the inputs it met along CMA-like rollouts (see the docstring)."""
+    problem = ControlProblem({"task": "ArmHillSmoothReach", "morphology": "muscle"}, duration=0.9, c=0.3, workers=1)
+    x = np.clip(OCConfig.x0 + OCConfig.sigma * np.random.default_rng(0).standard_normal((rollouts, problem.dim)), 0, 1)
+    env = problem.env.unwrapped
+    morph = env.morphology
+    snapshots, calls = [], [0]
+
+    class Recording(hk.HillBatchKernel):
+        def forces(self) -> None:  # after it, S[cur] and W[0:3] still hold the call's inputs
+            super().forces()
+            calls[0] += 1
+            if calls[0] % every == 0:
+                snapshots.append((self._S.copy(), self._W.copy(), self._cur))
+
+    morph.batch_kernel = lambda datas: Recording(morph, datas)  # this benchmark's env only
+    HillBatch(env, seed=0, compiled=False).simulate(problem.param.controls(x))
+    problem.close()
+    cfg = Recording(morph, [env.data])._cfg
+
+    def per_step(states) -> float:
+        best = np.inf
+        for _ in range(5):
+            start = time.thread_time()
+            for _ in range(passes):
+                for S, W, cur in states:
+                    hk.step_kernel(S, W, cur, *cfg)
+            best = min(best, time.thread_time() - start)
+        return best / (passes * len(states) * rollouts) * 1e6
+
+    per_step(snapshots[:2])  # compiled (or loaded from numba's cache) before timing
+    print(
+        f"Hill kernel, ({rollouts}, {len(morph.muscle_names)}) batch, {morph.n_substeps} RK4 substeps per physics "
+        f"step, {len(snapshots)} recorded states; CPU time, min of 5:"
+    )
+    print(f"  recorded states:       {per_step(snapshots):.2f} us per simulation and physics step")
+    print(f"  one state, repeated:   {per_step(snapshots[:1] * len(snapshots)):.2f} us per simulation and physics step")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--generations", type=int, default=100)
@@ -216,7 +301,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
     parser.add_argument("--repeats", type=int, default=1, help="whole runs of every arm; medians reported")
     parser.add_argument("--before", action="store_true", help="also run the previous Hill simulator")
+    parser.add_argument("--kernel", action="store_true", help="time the Hill kernel alone on recorded states")
     args = parser.parse_args()
+    if args.kernel:
+        kernel_speed()
+        return
     if args.repeats < 1 or args.generations < 1:
         parser.error("--repeats and --generations must be at least 1")
     print(
