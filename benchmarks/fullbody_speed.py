@@ -22,6 +22,15 @@ are low; rerun both in one call before comparing), ``--workers 2 --generations 3
     muscle  generation of 36 squats:     2.6 rollouts/s | CMA-ES 36 x 3:    38.9 s (best cost 172.59) -> 36 x 100 extrapolated:  1295.2 s
     torque  generation of 36 squats:     5.6 rollouts/s | CMA-ES 36 x 3:    19.1 s (best cost 582.93) -> 36 x 100 extrapolated:   636.4 s
     muscle / torque run time: 2.04x (target <= 3x: met)
+
+2026-12-21 (issue 13), the torque FullBody now built without the 20 muscle tendons it does not
+use (``Morphology.reads_tendons``; the same motion bit for bit), ``--generations 3 --rounds 2``
+before and after, back to back on the quiet machine (load 2.1)::
+
+    before  torque  generation of 36 squats:    38.4 rollouts/s | ... (best cost 509.05) -> 95.7 s
+    after   torque  generation of 36 squats:    62.2 rollouts/s | ... (best cost 509.05) -> 58.7 s
+            muscle  generation of 36 squats:    31.0 / 35.1 rollouts/s (best cost 172.59)
+    muscle / torque run time: 1.26x before, 1.80x after (target <= 3x: met)
 """
 
 from __future__ import annotations

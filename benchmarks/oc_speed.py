@@ -23,8 +23,12 @@ each repeat's times and muscle / torque ratio, since one run on a shared machine
 more. ``cpu [s]`` is the process's CPU time over a run's generations (all threads) and
 ``cpu/wall`` its parallelism (at most the cores): a muscle / torque ratio of wall times above the
 ratio of CPU times means the Hill arm's threads use the cores less well, not that it computes
-more. Targets (issue 4, issue 13): the Hill arm's full run
-under 30 s on a 2-core machine, at most 1.5x the torque run.
+more. ``torque (tendons)`` is the torque arm built with the body's six tendons, which the torque
+env leaves out since it does not use them (``models.base.drop_inert_tendons``; the same motion
+bit for bit): the Hill arm against the very MuJoCo work it shares with the torque arm, the
+yardstick of the issue-13 ratio. Targets (issue 4, issue 13): the Hill arm's full run under 30 s
+on a 2-core machine, at most 1.5x the torque run (measured, before the torque env dropped its
+tendons, as ``muscle / torque (tendons)`` now is).
 
 Measured (issue 13) on the shared 2-core machine while the lead's study processes ran (load
 average 6.3-7.2, so both cores were busy with other work: absolute times are about twice a quiet
@@ -219,11 +223,32 @@ step the kernel evaluates 72 muscle points (6 muscles x 3 RK4 substeps x 4 stage
   the code; numba's ``fastmath={"arcp", "contract"}`` on the kernel made every rollout of the
   benchmark diverge at once (best cost 1e6). These were not adopted: the committed results
   reproducing exactly is worth more than the last 3 %.
+
+What the profile did show: a third of the torque arm's CPU time was the paths of tendons it does
+not use (``mju_wrap``, ``atan2``, ``mj_tendon``: 32 % of its perf samples). The joint-actuated
+morphologies now build their model without them (``Morphology.reads_tendons``;
+``tests/test_inert_tendons.py`` checks the motion bit for bit). The same session, RL queues
+paused (load average 2.2-2.4), ``python benchmarks/oc_speed.py --repeats 2``::
+
+    repeat 1: muscle 19.2 s, torque 5.6 s, torque (tendons) 12.4 s; muscle / torque 3.45
+    repeat 2: muscle 19.6 s, torque 5.6 s, torque (tendons) 12.7 s; muscle / torque 3.48
+    morphology        wall [s]  cpu [s]  cpu/wall  best cost  vs torque  cpu vs torque
+    muscle                19.4     38.0      1.96     142.45       3.47           3.57
+    torque                 5.6     10.7      1.90     171.38       1.00           1.00
+    torque (tendons)      12.5     24.3      1.94     171.38       2.23           2.28
+    muscle / torque (tendons): wall 1.55, cpu 1.56
+
+The torque arm's run is 2.23x faster with the same best cost; the Hill arm against its own body's
+MuJoCo work stays at 1.55x, and against the ideal torque motor, the choice a user weighs, it
+costs 3.5x. (``benchmarks/fullbody_speed.py --generations 3 --rounds 2``, the code before and
+after, back to back: the torque FullBody 38.4 -> 62.2 rollouts/s, best cost 509.05 both, muscle /
+torque 1.26x -> 1.80x, within that benchmark's 3x target.)
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import time
@@ -235,9 +260,21 @@ from myomorph.envs import make_env
 from myomorph.envs.batch import EnvLoop, ProcessPoolBatch
 from myomorph.envs.hill_batch import HillBatch
 from myomorph.morphologies import hill_kernels as hk
+from myomorph.morphologies.torque import Torque
 from myomorph.optim import cmaes
 from myomorph.optim.config import OCConfig
 from myomorph.optim.problem import ControlProblem
+
+
+@contextlib.contextmanager
+def tendons_kept():
+    """Torque envs built with the body's tendons, as before ``drop_inert_tendons`` (the Hill
+    arm's own body: its overhead against the same MuJoCo work)."""
+    Torque.reads_tendons = True
+    try:
+        yield
+    finally:
+        del Torque.reads_tendons  # back to _JointMotors' False
 
 
 def run_once(problems: dict, args: argparse.Namespace) -> tuple[dict, dict]:
@@ -313,13 +350,14 @@ def main() -> None:
         f"mujoco {mujoco.__version__}, {platform.machine()}; load average {os.getloadavg()[0]:.1f} "
         f"on {os.cpu_count()} cores"
     )
-    runs = {"muscle": "muscle", "torque": "torque"}
+    runs = {"muscle": "muscle", "torque": "torque", "torque (tendons)": "torque"}
     if args.before:
-        runs = {"muscle": "muscle", "muscle (before)": "muscle", "torque": "torque"}
+        runs = {"muscle": "muscle", "muscle (before)": "muscle", **runs}
     problems = {}
     for name, morph in runs.items():
         env_args = {"task": "ArmHillSmoothReach", "morphology": morph}
-        problems[name] = ControlProblem(env_args, duration=0.9, c=0.3, workers=args.workers)
+        with tendons_kept() if name == "torque (tendons)" else contextlib.nullcontext():
+            problems[name] = ControlProblem(env_args, duration=0.9, c=0.3, workers=args.workers)
         if name == "muscle (before)":
             problems[name].close()
             problems[name].simulator = ProcessPoolBatch(env_args, problems[name].seed, args.workers, compiled=False)
@@ -353,7 +391,8 @@ def main() -> None:
         problem = problems[name]
         steps_per_rollout = problem.param.steps * problem.env.frame_skip
         rate = state.evaluations / median[name]
-        naive = EnvLoop(make_env(**problem.env_args), seed=0)
+        with tendons_kept() if name == "torque (tendons)" else contextlib.nullcontext():
+            naive = EnvLoop(make_env(**problem.env_args), seed=0)
         x = np.random.default_rng(0).uniform(0, 1, size=(args.popsize, problem.dim))
         start = time.perf_counter()
         naive.simulate(problem.param.controls(x))
@@ -371,6 +410,10 @@ def main() -> None:
             f"wall times are medians of {args.repeats} repeats (the same best costs in each); muscle / torque "
             f"per repeat: {', '.join(f'{r:.2f}' for r in ratios)}, median {float(np.median(ratios)):.2f}"
         )
+    print(
+        f"muscle / torque (tendons), the Hill arm against the torque arm with its tendons: wall "
+        f"{median['muscle'] / median['torque (tendons)']:.2f}, cpu {median_cpu['muscle'] / median_cpu['torque (tendons)']:.2f}"
+    )
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ import numpy as np
 from myomorph.envs.actuator_info import ActuatorInfo
 from myomorph.health import HealthMonitor, disable_autoreset
 from myomorph.models import BodyModel
+from myomorph.models.base import drop_inert_tendons
 from myomorph.morphologies import Morphology, make_morphology
 from myomorph.morphologies.base import fast_index
 from myomorph.tasks import Task
@@ -112,6 +113,8 @@ class MorphologyEnv(gym.Env):
         task.build(spec, body)
         for perturbation in perturbations:
             perturbation.apply(spec)
+        if not morphology.reads_tendons:
+            drop_inert_tendons(spec)
         self.model = spec.compile()
         disable_autoreset(self.model)
         self.data = mujoco.MjData(self.model)

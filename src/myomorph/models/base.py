@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 from myomorph.checks import number
 
@@ -83,3 +84,40 @@ class BodyModel:
             if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
                 raise ValueError(f"joint {name!r} is not a hinge; morphologies act on hinge joints")
         return spec
+
+
+def inert_tendons(model: mujoco.MjModel) -> list[int]:
+    """Ids of the tendons that cannot change ``model``'s motion or outputs: no stiffness,
+    damping, friction loss, armature or length limit, and no actuator, sensor or equality
+    constraint that names them. MuJoCo still computes their paths (for spatial tendons the
+    wrapping, the costliest part of a small model's position stage) at every stage of every
+    physics step."""
+    if model.ntendon == 0:
+        return []
+    tendon = mujoco.mjtObj.mjOBJ_TENDON
+    named = set(model.actuator_trnid[model.actuator_trntype == mujoco.mjtTrn.mjTRN_TENDON, 0])
+    named |= set(model.sensor_objid[model.sensor_objtype == tendon])
+    named |= set(model.sensor_refid[model.sensor_reftype == tendon])
+    eq = model.eq_type == mujoco.mjtEq.mjEQ_TENDON
+    named |= set(model.eq_obj1id[eq]) | set(model.eq_obj2id[eq])
+    passive = (
+        (np.asarray(model.tendon_stiffness).reshape(model.ntendon, -1) != 0).any(axis=1)
+        | (np.asarray(model.tendon_damping).reshape(model.ntendon, -1) != 0).any(axis=1)
+        | (model.tendon_frictionloss != 0)
+        | (model.tendon_armature != 0)
+        | (model.tendon_limited != 0)
+    )
+    return [i for i in range(model.ntendon) if not passive[i] and i not in named]
+
+
+def drop_inert_tendons(spec: mujoco.MjSpec) -> int:
+    """Delete the :func:`inert_tendons` of ``spec`` (compiled once to find them); the motion of
+    the compiled model is the same bit for bit (tested), only faster. Returns how many went.
+
+    The env does this for morphologies that act at the joints (``Morphology.reads_tendons``
+    False): the muscle paths of a tendon-driven body are dead weight for a torque motor."""
+    inert = inert_tendons(spec.compile())
+    tendons = list(spec.tendons)
+    for i in reversed(inert):
+        spec.delete(tendons[i])
+    return len(inert)

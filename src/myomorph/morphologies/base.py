@@ -58,11 +58,18 @@ class Morphology(abc.ABC):
             left element of ``BodyModel.mirror`` takes the command of its right twin: the
             action (:meth:`command_bounds`) lists only the other actuators, in their order, and
             :meth:`expand` maps it to the full control of :meth:`action_bounds`.
+        reads_tendons: whether the morphology acts along or reads the body's tendons. When
+            False (the joint actuators: torque, PD, low-pass, the MuJoCo muscle pair), the env
+            leaves out the tendons nothing in its model uses
+            (:func:`~myomorph.models.base.drop_inert_tendons`): the same motion, bit for bit,
+            without computing the muscle paths. Set it True on an instance to keep them (to
+            draw them, or to read ``ten_length`` of a torque-driven body).
     """
 
     name: str = "base"
     python_step: bool = False
     symmetric: bool = False
+    reads_tendons: bool = True
 
     def __init__(self) -> None:
         self._joints: tuple[str, ...] = ()

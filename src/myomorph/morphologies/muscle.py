@@ -146,6 +146,7 @@ class MusclePair(Morphology):
     """
 
     name = "muscle"
+    reads_tendons = False  # MuJoCo muscle actuators at the joints
 
     def __init__(self, per_joint: dict[str, dict[str, float]] | None = None, **params: float) -> None:
         super().__init__()

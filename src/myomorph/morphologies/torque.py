@@ -19,6 +19,7 @@ class _JointMotors(Morphology):
     """
 
     suffix = "motor"
+    reads_tendons = False  # motors at the joints
 
     def __init__(self, tau_max: float | list[float] | None = None) -> None:
         super().__init__()

@@ -1,0 +1,65 @@
+"""Joint-actuated morphologies leave out the body's inert tendons: the same motion, bit for bit."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from myomorph.envs import make_env
+from myomorph.models.base import drop_inert_tendons, inert_tendons
+from myomorph.models.full_body import full_body
+
+CASES = [
+    ("ArmHillSmoothReach", "torque"),
+    ("ArmHillSmoothReach", "pd"),
+    ("ArmHillBallHit", "torque"),
+    ("FullBodySquat", "torque"),
+]
+
+
+def _rollout(env, actions):
+    obs, _ = env.reset(seed=3)
+    out = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, _ = env.step(a)
+        out.append(np.append(obs, reward))
+        if terminated or truncated:
+            break
+    return np.concatenate(out), env.unwrapped.data.qpos.copy(), env.unwrapped.data.qvel.copy()
+
+
+@pytest.mark.parametrize(("task", "morphology"), CASES)
+def test_joint_morphologies_move_alike_without_the_tendons(task, morphology, monkeypatch):
+    lean = make_env(task=task, morphology=morphology)
+    assert not lean.unwrapped.morphology.reads_tendons
+    assert lean.unwrapped.model.ntendon == 0
+    monkeypatch.setattr(type(lean.unwrapped.morphology), "reads_tendons", True)
+    full = make_env(task=task, morphology=morphology)
+    assert full.unwrapped.model.ntendon > 0
+    actions = np.random.default_rng(0).uniform(-1, 1, (60, lean.action_space.shape[0]))
+    for a, b in zip(_rollout(lean, actions), _rollout(full, actions)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_tendon_driven_morphologies_keep_theirs():
+    env = make_env(task="ArmHillSmoothReach", morphology="muscle").unwrapped
+    assert env.morphology.reads_tendons and env.model.ntendon == 6
+    assert make_env(task="ArmHillSmoothReach", morphology="muscle-const-r").unwrapped.model.ntendon == 6
+
+
+def test_a_tendon_that_acts_or_is_read_is_not_inert():
+    spec = full_body().spec()
+    model = spec.compile()
+    assert inert_tendons(model) == list(range(model.ntendon))  # the bare body: muscle paths only
+    first, second, third, fourth = (spec.tendons[i] for i in range(4))
+    first.stiffness = np.full_like(np.asarray(first.stiffness), 10.0)
+    second.limited, second.range = mujoco.mjtLimited.mjLIMITED_TRUE, [0.0, 1.0]
+    spec.add_sensor(type=mujoco.mjtSensor.mjSENS_TENDONPOS, objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=third.name)
+    act = spec.add_actuator()
+    act.trntype, act.target = mujoco.mjtTrn.mjTRN_TENDON, fourth.name
+    kept = {first.name, second.name, third.name, fourth.name}
+    assert set(inert_tendons(spec.compile())) == set(range(4, model.ntendon))
+    assert drop_inert_tendons(spec) == model.ntendon - 4
+    compiled = spec.compile()
+    assert {compiled.tendon(i).name for i in range(compiled.ntendon)} == kept
