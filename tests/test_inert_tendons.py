@@ -19,14 +19,10 @@ CASES = [
 
 
 def _rollout(env, actions):
-    obs, _ = env.reset(seed=3)
-    out = [obs]
-    for a in actions:
-        obs, reward, terminated, truncated, _ = env.step(a)
-        out.append(np.append(obs, reward))
-        if terminated or truncated:
-            break
-    return np.concatenate(out), env.unwrapped.data.qpos.copy(), env.unwrapped.data.qvel.copy()
+    """Every observation and reward of a fixed action sequence, then the env's full state."""
+    env.reset(seed=3)
+    steps = [env.step(a)[:2] for a in actions]  # none of the CASES ends within the 60 steps
+    return [np.array([np.append(obs, reward) for obs, reward in steps]), env.unwrapped.get_sim_state()]
 
 
 @pytest.mark.parametrize(("task", "morphology"), CASES)
@@ -38,8 +34,11 @@ def test_joint_morphologies_move_alike_without_the_tendons(task, morphology, mon
     full = make_env(task=task, morphology=morphology)
     assert full.unwrapped.model.ntendon > 0
     actions = np.random.default_rng(0).uniform(-1, 1, (60, lean.action_space.shape[0]))
-    for a, b in zip(_rollout(lean, actions), _rollout(full, actions)):
-        np.testing.assert_array_equal(a, b)
+    (steps_lean, state_lean), (steps_full, state_full) = _rollout(lean, actions), _rollout(full, actions)
+    np.testing.assert_array_equal(steps_lean, steps_full)
+    assert state_lean.keys() == state_full.keys()
+    for key in state_lean:
+        np.testing.assert_array_equal(state_lean[key], state_full[key])
 
 
 def test_tendon_driven_morphologies_keep_theirs():
