@@ -9,8 +9,10 @@ tendons, 1 ms RK4 physics step, 10 physics steps per control step). Timed, each 
 
 * ``hill env``: one simulation through ``MorphologyEnv.step`` (muscle state in Python);
 * ``hill batch``: ``--batch`` simulations through :class:`~myomorph.envs.hill_batch.HillBatch`;
-* ``torque rollout``: the same body with the ``torque`` morphology, ``--batch`` rollouts through
-  ``mujoco.rollout`` on one thread (the baseline), and on all cores for reference.
+* ``torque rollout``: the same body with the ``torque`` morphology (``tau_max`` ArmHill's),
+  ``--batch`` rollouts through ``mujoco.rollout`` on one thread (the baseline), with the body's
+  tendons (which the torque env leaves out, ``Morphology.reads_tendons``: the Hill arm's own
+  MuJoCo work), and on all cores for reference.
 
 Rounds interleave the runs so machine noise hits them alike; the median rate over rounds is
 reported (physics steps per second summed over the simulations of a run), with the ratio to the
@@ -18,6 +20,22 @@ one-thread torque rollout. Target: hill batch >= 0.3x torque rollout. ``--integr
 MuJoCo's integrator of both bodies (e.g. ``euler``: the batch then steps with mj_step1/mj_step2);
 ``--body arm_hill`` times ArmHill (``models/arm_hill.py``, RK4 in its MJCF, smooth-reaching task
 without the ball) instead of the test arm.
+
+Measured 2026-12-21 (issue 13; the RL queues paused, load average about 2; the benchmark had
+been broken since the torque morphology's ``tau_max`` became required), ``--rounds 3`` and
+``--rounds 3 --body arm_hill``, physics steps/s::
+
+    run                           test arm   vs torque      ArmHill   vs torque
+    hill env (1 simulation)          27250       0.233        19978       0.152
+    hill batch (36)                  74610       0.637        77918       0.592
+    torque rollout, 1 thread        117199       1.000       131522       1.000
+      with the tendons, 1 thread     74974       0.640        86993       0.661
+    torque rollout, 2 threads       227312       1.940       249804       1.899
+
+On random stimulations the Hill batch runs at 1.00x / 0.90x the torque arm that computes the
+same tendons: its muscle kernel costs about what the torque rollout's per-step sensors and
+Python-free loop save. (``oc_speed.py`` measures 1.55x on CMA-ES's rollouts, where the torque
+arm's postures make its tendon paths cheaper.)
 """
 
 from __future__ import annotations
@@ -33,6 +51,8 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from myomorph.envs import MorphologyEnv
+from myomorph.envs.domains.arm_hill import TAU_MAX
+from myomorph.morphologies import make_morphology
 from myomorph.morphologies.hill import hill_test_arm
 from myomorph.envs.hill_batch import HillBatch
 from myomorph.tasks import Reaching
@@ -42,14 +62,19 @@ INTEGRATOR: str | None = None
 BODY = "test"
 
 
-def make_env(morphology: str, **kwargs) -> MorphologyEnv:
+def make_env(morphology: str, keep_tendons: bool = False) -> MorphologyEnv:
+    """The benchmark's body with ``morphology`` (torque at ArmHill's limits); ``keep_tendons``
+    builds a torque arm with the body's tendons, which it otherwise leaves out."""
+    morph = make_morphology(morphology, **({"tau_max": TAU_MAX} if morphology == "torque" else {}))
+    if keep_tendons:
+        morph.reads_tendons = True
     if BODY == "arm_hill":
         from myomorph.models import arm_hill
         from myomorph.tasks import SmoothReach
 
-        env = MorphologyEnv(arm_hill(), morphology, SmoothReach(), **kwargs)
+        env = MorphologyEnv(arm_hill(), morph, SmoothReach())
     else:
-        env = MorphologyEnv(hill_test_arm(), morphology, Reaching(), **kwargs)
+        env = MorphologyEnv(hill_test_arm(), morph, Reaching())
     if INTEGRATOR is not None:
         env.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{INTEGRATOR.upper()}")
     return env
@@ -74,8 +99,8 @@ def time_batch(batch: HillBatch, controls: np.ndarray) -> float:
 class TorqueRollout:
     """``mujoco.rollout`` of the torque arm from its reset state, ctrl held per control step."""
 
-    def __init__(self, batch: int, nthread: int) -> None:
-        self.env = make_env("torque")
+    def __init__(self, batch: int, nthread: int, keep_tendons: bool = False) -> None:
+        self.env = make_env("torque", keep_tendons)
         self.env.reset(seed=0)
         model = self.env.model
         state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
@@ -118,7 +143,10 @@ def main() -> None:
     hill_env = make_env("hill")
     batch = HillBatch(make_env("hill"))
     cores = os.cpu_count() or 1
-    rollouts = {"torque rollout, 1 thread": TorqueRollout(args.batch, 1)}
+    rollouts = {
+        "torque rollout, 1 thread": TorqueRollout(args.batch, 1),
+        "  with the tendons, 1 thread": TorqueRollout(args.batch, 1, keep_tendons=True),
+    }
     if cores > 1:
         rollouts[f"torque rollout, {cores} threads"] = TorqueRollout(args.batch, cores)
     # warm up (numba kernels load from their cache or compile)
@@ -149,6 +177,8 @@ def main() -> None:
         print(f"{name:32s} {r:16.0f} {r / base:27.3f}")
     ratio = med[f"hill batch ({args.batch})"] / base
     print(f"target hill batch >= 0.3x torque rollout (1 thread): {'met' if ratio >= 0.3 else 'NOT met'} ({ratio:.2f}x)")
+    same_body = med[f"hill batch ({args.batch})"] / med["  with the tendons, 1 thread"]
+    print(f"hill batch / torque rollout with the tendons (the same MuJoCo work), 1 thread: {same_body:.2f}x")
 
 
 if __name__ == "__main__":
