@@ -51,14 +51,15 @@ def test_a_tendon_that_acts_or_is_read_is_not_inert():
     spec = full_body().spec()
     model = spec.compile()
     assert inert_tendons(model) == list(range(model.ntendon))  # the bare body: muscle paths only
-    first, second, third, fourth = (spec.tendons[i] for i in range(4))
+    first, second, third, fourth, fifth = (spec.tendons[i] for i in range(5))
     first.stiffness = np.full_like(np.asarray(first.stiffness), 10.0)
+    fifth.damping = [0.0, 1.0, 0.0]  # a polynomial damper only (MjModel.tendon_dampingpoly)
     second.limited, second.range = mujoco.mjtLimited.mjLIMITED_TRUE, [0.0, 1.0]
     spec.add_sensor(type=mujoco.mjtSensor.mjSENS_TENDONPOS, objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=third.name)
     act = spec.add_actuator()
     act.trntype, act.target = mujoco.mjtTrn.mjTRN_TENDON, fourth.name
-    kept = {first.name, second.name, third.name, fourth.name}
-    assert set(inert_tendons(spec.compile())) == set(range(4, model.ntendon))
-    assert drop_inert_tendons(spec) == model.ntendon - 4
+    kept = {first.name, second.name, third.name, fourth.name, fifth.name}
+    assert set(inert_tendons(spec.compile())) == set(range(5, model.ntendon))
+    assert drop_inert_tendons(spec) == model.ntendon - 5
     compiled = spec.compile()
     assert {compiled.tendon(i).name for i in range(compiled.ntendon)} == kept

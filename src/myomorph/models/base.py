@@ -86,12 +86,33 @@ class BodyModel:
         return spec
 
 
+# Per-tendon fields of MjModel and the value that leaves a tendon without any effect: springs
+# and dampers (linear, polynomial, yielding), friction, armature, limits, tendon state (plastic,
+# slip), caps and an attached actuator. A field this MuJoCo version lacks is skipped; a field a
+# later one adds is not listed, so such a tendon may be judged inert (tests/test_inert_tendons.py).
+_NEUTRAL = (
+    ("tendon_stiffness", 0),
+    ("tendon_stiffnesspoly", 0),
+    ("tendon_damping", 0),
+    ("tendon_dampingpoly", 0),
+    ("tendon_springyield", 0),
+    ("tendon_frictionloss", 0),
+    ("tendon_armature", 0),
+    ("tendon_limited", 0),
+    ("tendon_tensionref", 0),
+    ("tendon_plasticadr", -1),
+    ("tendon_slipadr", -1),
+    ("tendon_capadr", -1),
+    ("tendon_actuatorid", -1),
+)
+
+
 def inert_tendons(model: mujoco.MjModel) -> list[int]:
-    """Ids of the tendons that cannot change ``model``'s motion or outputs: no stiffness,
-    damping, friction loss, armature or length limit, and no actuator, sensor or equality
-    constraint that names them. MuJoCo still computes their paths (for spatial tendons the
-    wrapping, the costliest part of a small model's position stage) at every stage of every
-    physics step."""
+    """Ids of the tendons that cannot change ``model``'s motion or outputs: every field of
+    :data:`_NEUTRAL` at its neutral value (no spring, damper, friction loss, armature, limit or
+    tendon state), and no actuator, sensor or equality constraint that names them. MuJoCo
+    still computes their paths (for spatial tendons the wrapping, the costliest part of a small
+    model's position stage) at every stage of every physics step."""
     if model.ntendon == 0:
         return []
     tendon = mujoco.mjtObj.mjOBJ_TENDON
@@ -100,14 +121,11 @@ def inert_tendons(model: mujoco.MjModel) -> list[int]:
     named |= set(model.sensor_refid[model.sensor_reftype == tendon])
     eq = model.eq_type == mujoco.mjtEq.mjEQ_TENDON
     named |= set(model.eq_obj1id[eq]) | set(model.eq_obj2id[eq])
-    passive = (
-        (np.asarray(model.tendon_stiffness).reshape(model.ntendon, -1) != 0).any(axis=1)
-        | (np.asarray(model.tendon_damping).reshape(model.ntendon, -1) != 0).any(axis=1)
-        | (model.tendon_frictionloss != 0)
-        | (model.tendon_armature != 0)
-        | (model.tendon_limited != 0)
-    )
-    return [i for i in range(model.ntendon) if not passive[i] and i not in named]
+    acting = np.zeros(model.ntendon, dtype=bool)
+    for name, neutral in _NEUTRAL:
+        if hasattr(model, name):
+            acting |= (np.asarray(getattr(model, name)).reshape(model.ntendon, -1) != neutral).any(axis=1)
+    return [i for i in range(model.ntendon) if not acting[i] and i not in named]
 
 
 def drop_inert_tendons(spec: mujoco.MjSpec) -> int:
