@@ -89,7 +89,8 @@ class BodyModel:
 # Per-tendon fields of MjModel and the value that leaves a tendon without any effect: springs
 # and dampers (linear, polynomial, yielding), friction, armature, limits, tendon state (plastic,
 # slip), caps and an attached actuator. A field this MuJoCo version lacks is skipped; a field a
-# later one adds is not listed, so such a tendon may be judged inert (tests/test_inert_tendons.py).
+# later version adds is not listed, and a tendon that only it makes act would be judged inert
+# (the bit-for-bit tests of tests/test_inert_tendons.py cover the shipped bodies only).
 _NEUTRAL = (
     ("tendon_stiffness", 0),
     ("tendon_stiffnesspoly", 0),
@@ -133,7 +134,10 @@ def drop_inert_tendons(spec: mujoco.MjSpec) -> int:
     the compiled model is the same bit for bit (tested), only faster. Returns how many went.
 
     The env does this for morphologies that act at the joints (``Morphology.reads_tendons``
-    False): the muscle paths of a tendon-driven body are dead weight for a torque motor."""
+    False): the muscle paths of a tendon-driven body are dead weight for a torque motor. A spec
+    without tendons (most bodies) is not compiled."""
+    if not spec.tendons:
+        return 0
     inert = inert_tendons(spec.compile())
     tendons = list(spec.tendons)
     for i in reversed(inert):
